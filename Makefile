@@ -1,0 +1,52 @@
+# One Makefile for both test suites. `make demo` and `make test` work on a fresh clone: they create
+# .venv, install the Python dependencies, build the extension in release mode and run.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+# pyo3 (clippy, cargo test of dependents) must see the same interpreter that maturin builds for.
+export PYO3_PYTHON := $(abspath $(PY))
+export VIRTUAL_ENV := $(abspath $(VENV))
+
+.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip "maturin>=1.7,<2"
+
+# maturin installs the package with its test extra (the reference packages: scipy, pin, mujoco, ...).
+develop: | $(PY)
+	$(VENV)/bin/maturin develop --release --quiet --extras test
+	$(PY) -c "import geta._native"
+
+demo: develop
+	$(PY) evals/eval_lqr_push.py
+
+rust-test:
+	cargo test --workspace --exclude geta-py
+
+lint: develop
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check py evals training
+	$(VENV)/bin/ruff format --check py evals training
+
+py-test: develop
+	$(PY) -m pytest -q
+
+test: develop rust-test lint py-test
+
+fmt:
+	cargo fmt --all
+	$(VENV)/bin/ruff format py evals training
+	$(VENV)/bin/ruff check --fix py evals training
+
+bench-rust:
+	cargo bench --workspace --exclude geta-py
+
+bench: develop
+	$(PY) evals/bench_step.py
+
+clean:
+	cargo clean
+	rm -rf $(VENV)

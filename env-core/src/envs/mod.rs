@@ -1,0 +1,1 @@
+//! One module per environment, each implementing [`crate::env::Env`].

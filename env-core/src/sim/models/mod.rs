@@ -1,0 +1,1 @@
+//! The simplified planar models of spec §1-3.

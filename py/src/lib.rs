@@ -1,0 +1,21 @@
+//! `geta._native`: the pyo3 face of env-core and baselines. Each `*_py.rs` file binds one area and
+//! registers its classes and functions here.
+
+use pyo3::prelude::*;
+
+mod control_py;
+mod envs_py;
+mod mocap_py;
+mod model_py;
+mod tracking_py;
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    envs_py::register(m)?;
+    model_py::register(m)?;
+    control_py::register(m)?;
+    tracking_py::register(m)?;
+    mocap_py::register(m)?;
+    Ok(())
+}
