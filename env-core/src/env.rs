@@ -214,7 +214,7 @@ pub fn require_non_negative(field: &str, v: f64) -> Result<(), EnvError> {
 }
 
 /// A geta environment: the Rust side of one gymnasium env.
-pub trait Env: Send {
+pub trait Env: Send + Sync {
     fn spec(&self) -> &EnvSpec;
     /// Starts an episode. `None` keeps the env's random stream going (gymnasium's semantics).
     fn reset(&mut self, seed: Option<u64>) -> Result<(), EnvError>;

@@ -3,7 +3,10 @@
 import gymnasium
 
 # id -> (entry point, max_episode_steps)
-ENVS: dict[str, tuple[str, int]] = {}
+ENVS: dict[str, tuple[str, int]] = {
+    "geta/SagittalCylinder-v0": ("geta.envs:SagittalCylinderEnv", 5000),
+    "geta/FrontalBalance-v0": ("geta.envs:FrontalBalanceEnv", 5000),
+}
 
 
 def register_envs() -> None:

@@ -1,7 +1,116 @@
-//! (to be filled)
+//! `geta._native.Env`: one Rust env behind the gymnasium classes of `geta.envs`.
 
+use crate::convert::{env_error, kwargs_to_config};
+use env_core::env::Env;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, ToPyArray};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+#[pyclass(name = "Env", module = "geta._native")]
+pub struct PyEnv {
+    inner: Box<dyn Env>,
+    info: Vec<f64>,
+}
+
+impl PyEnv {
+    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let out = PyArray1::<f32>::zeros(py, self.inner.spec().obs_dim(), false);
+        // SAFETY: the array was just created here and no other reference to it exists yet.
+        self.inner
+            .observe(unsafe { out.as_slice_mut() }.expect("a new array is contiguous"));
+        out
+    }
+}
+
+#[pymethods]
+impl PyEnv {
+    #[new]
+    #[pyo3(signature = (env_id, **kwargs))]
+    fn new(env_id: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let config = kwargs_to_config(kwargs)?;
+        let inner = env_core::envs::make(env_id, &config).map_err(env_error)?;
+        let info = vec![0.0; inner.spec().info_keys.len()];
+        Ok(PyEnv { inner, info })
+    }
+
+    #[getter]
+    fn env_id(&self) -> &'static str {
+        self.inner.spec().id
+    }
+
+    #[getter]
+    fn obs_low<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        self.inner.spec().obs_low.to_pyarray(py)
+    }
+
+    #[getter]
+    fn obs_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        self.inner.spec().obs_high.to_pyarray(py)
+    }
+
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.inner.spec().action_dim
+    }
+
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.spec().dt
+    }
+
+    #[getter]
+    fn info_keys(&self) -> Vec<&'static str> {
+        self.inner.spec().info_keys.clone()
+    }
+
+    /// Starts an episode and returns the first observation.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        self.inner.reset(seed).map_err(env_error)?;
+        Ok(self.observation(py))
+    }
+
+    /// One control step: returns (observation, reward, terminated, truncated).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
+        let action = action
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("action must be a contiguous array"))?;
+        let inner = &mut self.inner;
+        let outcome = py.detach(|| inner.step(action)).map_err(env_error)?;
+        Ok((
+            self.observation(py),
+            outcome.reward,
+            outcome.terminated,
+            outcome.truncated,
+        ))
+    }
+
+    /// The info terms of the last step, as a dict of floats (`diverged` as a bool).
+    fn info<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.inner.info(&mut self.info);
+        let d = PyDict::new(py);
+        for (k, v) in self.inner.spec().info_keys.iter().zip(&self.info) {
+            if *k == "diverged" {
+                d.set_item(k, *v != 0.0)?;
+            } else {
+                d.set_item(k, *v)?;
+            }
+        }
+        Ok(d)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyEnv>()?;
+    m.add("ENV_IDS", env_core::envs::ENV_IDS.to_vec())?;
     Ok(())
 }

@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod control_py;
+mod convert;
 mod envs_py;
 mod mocap_py;
 mod model_py;

@@ -1,1 +1,45 @@
-//! One module per environment, each implementing [`crate::env::Env`].
+//! One module per environment, each implementing [`crate::env::Env`], and the registry that builds
+//! an env from its id and kwargs.
+
+mod frontal_balance;
+mod planar;
+mod push;
+mod reward;
+mod sagittal_cylinder;
+
+pub use frontal_balance::{FrontalBalance, FrontalConfig};
+pub use push::{PushConfig, PushTime};
+pub use reward::{RewardTerms, RewardWeights};
+pub use sagittal_cylinder::{Feet, Observe, SagittalConfig, SagittalCylinder};
+
+use crate::env::{ConfigValue, Configure, Env, EnvError};
+
+/// Every env id geta registers.
+pub const ENV_IDS: [&str; 2] = [SagittalCylinder::ID, FrontalBalance::ID];
+
+/// Builds the env `id` from kwargs.
+pub fn make(id: &str, kwargs: &[(String, ConfigValue)]) -> Result<Box<dyn Env>, EnvError> {
+    Ok(match id {
+        SagittalCylinder::ID => {
+            Box::new(SagittalCylinder::new(SagittalConfig::from_kwargs(kwargs)?)?)
+        }
+        FrontalBalance::ID => Box::new(FrontalBalance::new(FrontalConfig::from_kwargs(kwargs)?)?),
+        _ => {
+            return Err(EnvError::config(
+                "id",
+                format!("unknown env id {id:?}; known: {}", ENV_IDS.join(", ")),
+            ));
+        }
+    })
+}
+
+/// A kwarg that counts something (substeps, ...): an integer ≥ 1.
+fn positive_count(key: &str, value: &ConfigValue) -> Result<usize, EnvError> {
+    match value {
+        ConfigValue::Int(n) if *n >= 1 && *n <= 1_000 => Ok(*n as usize),
+        _ => Err(EnvError::config(
+            key,
+            format!("must be an integer in 1..=1000, got {value}"),
+        )),
+    }
+}

@@ -1,0 +1,7 @@
+"""gymnasium classes of the geta envs, one module per env version."""
+
+from geta.envs.base import GetaEnv
+from geta.envs.frontal_balance_v0 import FrontalBalanceEnv
+from geta.envs.sagittal_cylinder_v0 import SagittalCylinderEnv
+
+__all__ = ["FrontalBalanceEnv", "GetaEnv", "SagittalCylinderEnv"]

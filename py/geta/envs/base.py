@@ -1,0 +1,56 @@
+"""The gymnasium face shared by every geta env: a thin wrapper over ``geta._native.Env``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from geta import _native
+
+
+class GetaEnv(gymnasium.Env, EzPickle):
+    """A gymnasium env whose physics, reward and termination run in Rust.
+
+    Subclasses set ``env_id`` and document the env. kwargs are passed to the Rust configuration by
+    name; an unknown kwarg raises ``ValueError`` listing the known ones.
+    """
+
+    env_id: str
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any):
+        EzPickle.__init__(self, render_mode=render_mode, **kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes'] + [None]}, got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self._env = _native.Env(self.env_id, **kwargs)
+        self.observation_space = spaces.Box(self._env.obs_low, self._env.obs_high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
+        self.dt = self._env.dt
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is None and self._needs_seed():
+            # The first reset without a seed draws one from gymnasium's np_random, as gymnasium envs do.
+            seed = int(self.np_random.integers(2**63))
+        obs = self._env.reset(seed)
+        return obs, self._env.info()
+
+    def _needs_seed(self) -> bool:
+        first = not getattr(self, "_seeded", False)
+        self._seeded = True
+        return first
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        obs, reward, terminated, truncated = self._env.step(np.ascontiguousarray(action))
+        return obs, reward, terminated, truncated, self._env.info()
