@@ -9,3 +9,4 @@ pub mod model;
 pub mod render;
 pub mod rng;
 pub mod sim;
+pub mod vector;

@@ -1,15 +1,38 @@
 """gymnasium registration of every geta env id."""
 
+from __future__ import annotations
+
+import importlib
+
 import gymnasium
 
-# id -> (entry point, max_episode_steps)
+# id -> (entry point of the single env, max_episode_steps)
 ENVS: dict[str, tuple[str, int]] = {
     "geta/SagittalCylinder-v0": ("geta.envs:SagittalCylinderEnv", 5000),
     "geta/FrontalBalance-v0": ("geta.envs:FrontalBalanceEnv", 5000),
 }
 
 
+def env_class(env_id: str) -> type:
+    module, name = ENVS[env_id][0].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _vector_entry_point(env_id: str):
+    def make_vector(num_envs: int = 1, **kwargs):
+        from geta.vector import GetaVectorEnv
+
+        return GetaVectorEnv(env_id, num_envs, **kwargs)
+
+    return make_vector
+
+
 def register_envs() -> None:
     for env_id, (entry_point, max_steps) in ENVS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+            gymnasium.register(
+                id=env_id,
+                entry_point=entry_point,
+                vector_entry_point=_vector_entry_point(env_id),
+                max_episode_steps=max_steps,
+            )

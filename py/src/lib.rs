@@ -9,6 +9,7 @@ mod envs_py;
 mod mocap_py;
 mod model_py;
 mod tracking_py;
+mod vector_py;
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -18,5 +19,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     control_py::register(m)?;
     tracking_py::register(m)?;
     mocap_py::register(m)?;
+    vector_py::register(m)?;
     Ok(())
 }

@@ -30,6 +30,7 @@ class GetaEnv(gymnasium.Env, EzPickle):
             )
         self.render_mode = render_mode
         self._env = _native.Env(self.env_id, **kwargs)
+        self._seeded = False
         self.observation_space = spaces.Box(self._env.obs_low, self._env.obs_high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
         self.dt = self._env.dt
@@ -37,16 +38,13 @@ class GetaEnv(gymnasium.Env, EzPickle):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        if seed is None and self._needs_seed():
-            # The first reset without a seed draws one from gymnasium's np_random, as gymnasium envs do.
+        if seed is None and not self._seeded:
+            # An env never seeded draws its seed from gymnasium's np_random (itself seeded from entropy);
+            # later unseeded resets continue the Rust env's random stream.
             seed = int(self.np_random.integers(2**63))
+        self._seeded = True
         obs = self._env.reset(seed)
         return obs, self._env.info()
-
-    def _needs_seed(self) -> bool:
-        first = not getattr(self, "_seeded", False)
-        self._seeded = True
-        return first
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64)

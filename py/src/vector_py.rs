@@ -1,0 +1,153 @@
+//! `geta._native.VectorEnv`: a batch of Rust envs stepped on a rayon pool, the GIL released, writing
+//! into numpy arrays allocated once.
+
+use crate::convert::{env_error, kwargs_to_config};
+use env_core::vector::{AutoresetMode, StepBuffers, VectorEnv};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+#[pyclass(name = "VectorEnv", module = "geta._native")]
+pub struct PyVectorEnv {
+    inner: VectorEnv,
+    obs: Py<PyArray2<f32>>,
+    rewards: Py<PyArray1<f64>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    info: Py<PyArray2<f64>>,
+    final_obs: Py<PyArray2<f32>>,
+    final_info: Py<PyArray2<f64>>,
+    has_final: Py<PyArray1<bool>>,
+}
+
+#[pymethods]
+impl PyVectorEnv {
+    #[new]
+    #[pyo3(signature = (env_id, num_envs, num_threads, autoreset_mode, max_episode_steps=None, **kwargs))]
+    fn new(
+        py: Python<'_>,
+        env_id: &str,
+        num_envs: i64,
+        num_threads: i64,
+        autoreset_mode: &str,
+        max_episode_steps: Option<i64>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let count = |name: &str, v: i64| {
+            usize::try_from(v).map_err(|_| PyValueError::new_err(format!("{name} must be a positive integer, got {v}")))
+        };
+        let (n, threads) = (count("num_envs", num_envs)?, count("num_threads", num_threads)?);
+        let limit = max_episode_steps.map(|v| count("max_episode_steps", v)).transpose()?;
+        let mode = AutoresetMode::parse(autoreset_mode).map_err(env_error)?;
+        let config = kwargs_to_config(kwargs)?;
+        let inner = VectorEnv::new(env_id, &config, n, threads, mode, limit).map_err(env_error)?;
+        let (od, id) = (inner.spec().obs_dim(), inner.spec().info_keys.len());
+        Ok(PyVectorEnv {
+            inner,
+            obs: PyArray2::zeros(py, [n, od], false).unbind(),
+            rewards: PyArray1::zeros(py, n, false).unbind(),
+            terminated: PyArray1::from_vec(py, vec![false; n]).unbind(),
+            truncated: PyArray1::from_vec(py, vec![false; n]).unbind(),
+            info: PyArray2::zeros(py, [n, id], false).unbind(),
+            final_obs: PyArray2::zeros(py, [n, od], false).unbind(),
+            final_info: PyArray2::zeros(py, [n, id], false).unbind(),
+            has_final: PyArray1::from_vec(py, vec![false; n]).unbind(),
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    #[getter]
+    fn num_threads(&self) -> usize {
+        self.inner.num_threads()
+    }
+
+    #[getter]
+    fn info_keys(&self) -> Vec<&'static str> {
+        self.inner.spec().info_keys.clone()
+    }
+
+    /// The output arrays that every step overwrites: (obs, rewards, terminated, truncated, info,
+    /// final_obs, final_info, has_final).
+    #[allow(clippy::type_complexity)]
+    fn buffers<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<bool>>,
+    ) {
+        (
+            self.obs.bind(py).clone(),
+            self.rewards.bind(py).clone(),
+            self.terminated.bind(py).clone(),
+            self.truncated.bind(py).clone(),
+            self.info.bind(py).clone(),
+            self.final_obs.bind(py).clone(),
+            self.final_info.bind(py).clone(),
+            self.has_final.bind(py).clone(),
+        )
+    }
+
+    #[pyo3(signature = (seed=None, mask=None))]
+    fn reset(&mut self, py: Python<'_>, seed: Option<u64>, mask: Option<PyReadonlyArray1<'_, bool>>) -> PyResult<()> {
+        let mask = mask.as_ref().map(|m| m.as_slice()).transpose().map_err(|_| not_contiguous("reset_mask"))?;
+        let mut obs = self.obs.bind(py).readwrite();
+        let mut info = self.info.bind(py).readwrite();
+        let (obs, info) = (obs.as_slice_mut().map_err(|_| not_contiguous("obs"))?, info.as_slice_mut().map_err(|_| not_contiguous("info"))?);
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seed, mask, obs, info)).map_err(env_error)
+    }
+
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let n = self.inner.num_envs();
+        let ad = self.inner.spec().action_dim;
+        if actions.shape() != [n, ad] {
+            return Err(PyValueError::new_err(format!(
+                "actions must have shape ({n}, {ad}), got {:?}",
+                actions.shape()
+            )));
+        }
+        let actions = actions.as_slice().map_err(|_| not_contiguous("actions"))?;
+        let mut obs = self.obs.bind(py).readwrite();
+        let mut rewards = self.rewards.bind(py).readwrite();
+        let mut terminated = self.terminated.bind(py).readwrite();
+        let mut truncated = self.truncated.bind(py).readwrite();
+        let mut info = self.info.bind(py).readwrite();
+        let mut final_obs = self.final_obs.bind(py).readwrite();
+        let mut final_info = self.final_info.bind(py).readwrite();
+        let mut has_final = self.has_final.bind(py).readwrite();
+        let buffers = StepBuffers {
+            obs: obs.as_slice_mut().map_err(|_| not_contiguous("obs"))?,
+            rewards: rewards.as_slice_mut().map_err(|_| not_contiguous("rewards"))?,
+            terminated: terminated.as_slice_mut().map_err(|_| not_contiguous("terminated"))?,
+            truncated: truncated.as_slice_mut().map_err(|_| not_contiguous("truncated"))?,
+            info: info.as_slice_mut().map_err(|_| not_contiguous("info"))?,
+            final_obs: final_obs.as_slice_mut().map_err(|_| not_contiguous("final_obs"))?,
+            final_info: final_info.as_slice_mut().map_err(|_| not_contiguous("final_info"))?,
+            has_final: has_final.as_slice_mut().map_err(|_| not_contiguous("has_final"))?,
+        };
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(actions, buffers)).map_err(env_error)
+    }
+}
+
+fn not_contiguous(name: &str) -> PyErr {
+    PyValueError::new_err(format!("{name} must be a C-contiguous array"))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyVectorEnv>()?;
+    m.add("MAX_THREADS", env_core::vector::max_threads())?;
+    Ok(())
+}
