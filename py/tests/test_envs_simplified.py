@@ -5,11 +5,12 @@ import subprocess
 import sys
 import warnings
 
-import geta  # noqa: F401  (registers the envs)
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+
+import geta  # noqa: F401  (registers the envs)
 
 SAGITTAL = "geta/SagittalCylinder-v0"
 FRONTAL = "geta/FrontalBalance-v0"
