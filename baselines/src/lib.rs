@@ -3,4 +3,5 @@
 pub mod balance;
 pub mod control;
 pub mod gait;
+pub mod policies;
 pub mod tracking;

@@ -79,28 +79,54 @@ impl VectorEnv {
         max_episode_steps: Option<usize>,
     ) -> Result<Self, EnvError> {
         if num_envs == 0 {
-            return Err(EnvError::config("num_envs", "must be an integer >= 1, got 0"));
+            return Err(EnvError::config(
+                "num_envs",
+                "must be an integer >= 1, got 0",
+            ));
         }
         let limit = max_threads();
         if num_threads == 0 || num_threads > limit {
             return Err(EnvError::config(
                 "num_threads",
-                format!("must be an integer in 1..={limit} (this machine's cores), got {num_threads}"),
+                format!(
+                    "must be an integer in 1..={limit} (this machine's cores), got {num_threads}"
+                ),
             ));
         }
         if max_episode_steps == Some(0) {
-            return Err(EnvError::config("max_episode_steps", "must be >= 1 or None, got 0"));
+            return Err(EnvError::config(
+                "max_episode_steps",
+                "must be >= 1 or None, got 0",
+            ));
         }
         let slots = (0..num_envs)
-            .map(|_| make(id, kwargs).map(|env| Slot { env, elapsed: 0, ended: false }))
+            .map(|_| {
+                make(id, kwargs).map(|env| Slot {
+                    env,
+                    elapsed: 0,
+                    ended: false,
+                })
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let spec = slots[0].env.spec();
-        let (obs_dim, action_dim, info_dim) = (spec.obs_dim(), spec.action_dim, spec.info_keys.len());
+        let (obs_dim, action_dim, info_dim) =
+            (spec.obs_dim(), spec.action_dim, spec.info_keys.len());
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(num_threads)
             .build()
-            .map_err(|e| EnvError::config("num_threads", format!("cannot start the thread pool: {e}")))?;
-        Ok(VectorEnv { slots, pool, mode, max_episode_steps, obs_dim, action_dim, info_dim, reset_once: false })
+            .map_err(|e| {
+                EnvError::config("num_threads", format!("cannot start the thread pool: {e}"))
+            })?;
+        Ok(VectorEnv {
+            slots,
+            pool,
+            mode,
+            max_episode_steps,
+            obs_dim,
+            action_dim,
+            info_dim,
+            reset_once: false,
+        })
     }
 
     pub fn num_envs(&self) -> usize {
@@ -126,7 +152,10 @@ impl VectorEnv {
         let n = self.slots.len();
         if let Some(m) = mask {
             if m.len() != n {
-                return Err(EnvError::config("reset_mask", format!("must have {n} entries, got {}", m.len())));
+                return Err(EnvError::config(
+                    "reset_mask",
+                    format!("must have {n} entries, got {}", m.len()),
+                ));
             }
         }
         let (od, id) = (self.obs_dim, self.info_dim);
@@ -154,9 +183,16 @@ impl VectorEnv {
 
     /// Steps every env with its row of `actions` (num_envs × action_dim, row-major).
     pub fn step(&mut self, actions: &[f64], out: StepBuffers<'_>) -> Result<(), EnvError> {
-        let (n, ad, od, id) = (self.slots.len(), self.action_dim, self.obs_dim, self.info_dim);
+        let (n, ad, od, id) = (
+            self.slots.len(),
+            self.action_dim,
+            self.obs_dim,
+            self.info_dim,
+        );
         if !self.reset_once {
-            return Err(EnvError::NeedsReset { reason: "step() called before reset()" });
+            return Err(EnvError::NeedsReset {
+                reason: "step() called before reset()",
+            });
         }
         if actions.len() != n * ad {
             return Err(EnvError::config(
@@ -206,7 +242,11 @@ impl VectorEnv {
                     let outcome = slot.env.step(a)?;
                     slot.elapsed += 1;
                     let timed_out = limit.is_some_and(|l| slot.elapsed >= l);
-                    (*r, *te, *tr) = (outcome.reward, outcome.terminated, outcome.truncated || timed_out);
+                    (*r, *te, *tr) = (
+                        outcome.reward,
+                        outcome.terminated,
+                        outcome.truncated || timed_out,
+                    );
                     slot.ended = *te || *tr;
                     if slot.ended && mode == AutoresetMode::SameStep {
                         slot.env.observe(fo);
@@ -230,16 +270,20 @@ mod tests {
 
     fn rollout(threads: usize, mode: AutoresetMode) -> Vec<f32> {
         let n = 6;
-        let mut v = VectorEnv::new(crate::envs::ENV_IDS[0], &[], n, threads, mode, Some(150)).unwrap();
+        let mut v =
+            VectorEnv::new(crate::envs::ENV_IDS[0], &[], n, threads, mode, Some(150)).unwrap();
         let (od, id) = (v.obs_dim, v.info_dim);
         let mut obs = vec![0.0; n * od];
         let mut info = vec![0.0; n * id];
         let (mut fo, mut fi) = (vec![0.0; n * od], vec![0.0; n * id]);
-        let (mut r, mut te, mut tr, mut hf) = (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
+        let (mut r, mut te, mut tr, mut hf) =
+            (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
         v.reset(Some(5), None, &mut obs, &mut info).unwrap();
         let mut trace = obs.clone();
         for k in 0..400 {
-            let actions: Vec<f64> = (0..n * 2).map(|j| 0.3 * ((k * 7 + j) as f64).sin()).collect();
+            let actions: Vec<f64> = (0..n * 2)
+                .map(|j| 0.3 * ((k * 7 + j) as f64).sin())
+                .collect();
             let out = StepBuffers {
                 obs: &mut obs,
                 rewards: &mut r,
@@ -271,9 +315,13 @@ mod tests {
     fn bad_sizes_are_errors() {
         let id = crate::envs::ENV_IDS[0];
         assert!(VectorEnv::new(id, &[], 0, 1, AutoresetMode::NextStep, None).is_err());
-        let e = VectorEnv::new(id, &[], 2, 0, AutoresetMode::NextStep, None).err().unwrap();
+        let e = VectorEnv::new(id, &[], 2, 0, AutoresetMode::NextStep, None)
+            .err()
+            .unwrap();
         assert!(e.to_string().contains("num_threads"));
-        assert!(VectorEnv::new(id, &[], 2, max_threads() + 1, AutoresetMode::NextStep, None).is_err());
+        assert!(
+            VectorEnv::new(id, &[], 2, max_threads() + 1, AutoresetMode::NextStep, None).is_err()
+        );
         assert!(AutoresetMode::parse("sometimes").is_err());
     }
 }

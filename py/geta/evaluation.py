@@ -24,7 +24,9 @@ class Evaluation:
         return float(self.success.mean())
 
 
-def evaluate(policy, env: gym.Env, n_episodes: int = 10, seed: int = 0, deterministic: bool = True) -> Evaluation:
+def evaluate(
+    policy, env: gym.Env, n_episodes: int = 10, seed: int = 0, deterministic: bool = True
+) -> Evaluation:
     """Runs ``n_episodes`` episodes of ``env``, episode ``i`` reset with ``seed + i``.
 
     ``policy`` has the stable-baselines3 signature ``predict(obs, state, episode_start, deterministic)

@@ -3,6 +3,7 @@
 
 use pyo3::prelude::*;
 
+mod baselines_py;
 mod control_py;
 mod convert;
 mod envs_py;
@@ -20,5 +21,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     tracking_py::register(m)?;
     mocap_py::register(m)?;
     vector_py::register(m)?;
+    baselines_py::register(m)?;
     Ok(())
 }

@@ -3,7 +3,9 @@
 
 use crate::convert::{env_error, kwargs_to_config};
 use env_core::vector::{AutoresetMode, StepBuffers, VectorEnv};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -35,10 +37,17 @@ impl PyVectorEnv {
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let count = |name: &str, v: i64| {
-            usize::try_from(v).map_err(|_| PyValueError::new_err(format!("{name} must be a positive integer, got {v}")))
+            usize::try_from(v).map_err(|_| {
+                PyValueError::new_err(format!("{name} must be a positive integer, got {v}"))
+            })
         };
-        let (n, threads) = (count("num_envs", num_envs)?, count("num_threads", num_threads)?);
-        let limit = max_episode_steps.map(|v| count("max_episode_steps", v)).transpose()?;
+        let (n, threads) = (
+            count("num_envs", num_envs)?,
+            count("num_threads", num_threads)?,
+        );
+        let limit = max_episode_steps
+            .map(|v| count("max_episode_steps", v))
+            .transpose()?;
         let mode = AutoresetMode::parse(autoreset_mode).map_err(env_error)?;
         let config = kwargs_to_config(kwargs)?;
         let inner = VectorEnv::new(env_id, &config, n, threads, mode, limit).map_err(env_error)?;
@@ -100,13 +109,26 @@ impl PyVectorEnv {
     }
 
     #[pyo3(signature = (seed=None, mask=None))]
-    fn reset(&mut self, py: Python<'_>, seed: Option<u64>, mask: Option<PyReadonlyArray1<'_, bool>>) -> PyResult<()> {
-        let mask = mask.as_ref().map(|m| m.as_slice()).transpose().map_err(|_| not_contiguous("reset_mask"))?;
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        seed: Option<u64>,
+        mask: Option<PyReadonlyArray1<'_, bool>>,
+    ) -> PyResult<()> {
+        let mask = mask
+            .as_ref()
+            .map(|m| m.as_slice())
+            .transpose()
+            .map_err(|_| not_contiguous("reset_mask"))?;
         let mut obs = self.obs.bind(py).readwrite();
         let mut info = self.info.bind(py).readwrite();
-        let (obs, info) = (obs.as_slice_mut().map_err(|_| not_contiguous("obs"))?, info.as_slice_mut().map_err(|_| not_contiguous("info"))?);
+        let (obs, info) = (
+            obs.as_slice_mut().map_err(|_| not_contiguous("obs"))?,
+            info.as_slice_mut().map_err(|_| not_contiguous("info"))?,
+        );
         let inner = &mut self.inner;
-        py.detach(|| inner.reset(seed, mask, obs, info)).map_err(env_error)
+        py.detach(|| inner.reset(seed, mask, obs, info))
+            .map_err(env_error)
     }
 
     fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
@@ -129,16 +151,29 @@ impl PyVectorEnv {
         let mut has_final = self.has_final.bind(py).readwrite();
         let buffers = StepBuffers {
             obs: obs.as_slice_mut().map_err(|_| not_contiguous("obs"))?,
-            rewards: rewards.as_slice_mut().map_err(|_| not_contiguous("rewards"))?,
-            terminated: terminated.as_slice_mut().map_err(|_| not_contiguous("terminated"))?,
-            truncated: truncated.as_slice_mut().map_err(|_| not_contiguous("truncated"))?,
+            rewards: rewards
+                .as_slice_mut()
+                .map_err(|_| not_contiguous("rewards"))?,
+            terminated: terminated
+                .as_slice_mut()
+                .map_err(|_| not_contiguous("terminated"))?,
+            truncated: truncated
+                .as_slice_mut()
+                .map_err(|_| not_contiguous("truncated"))?,
             info: info.as_slice_mut().map_err(|_| not_contiguous("info"))?,
-            final_obs: final_obs.as_slice_mut().map_err(|_| not_contiguous("final_obs"))?,
-            final_info: final_info.as_slice_mut().map_err(|_| not_contiguous("final_info"))?,
-            has_final: has_final.as_slice_mut().map_err(|_| not_contiguous("has_final"))?,
+            final_obs: final_obs
+                .as_slice_mut()
+                .map_err(|_| not_contiguous("final_obs"))?,
+            final_info: final_info
+                .as_slice_mut()
+                .map_err(|_| not_contiguous("final_info"))?,
+            has_final: has_final
+                .as_slice_mut()
+                .map_err(|_| not_contiguous("has_final"))?,
         };
         let inner = &mut self.inner;
-        py.detach(|| inner.step(actions, buffers)).map_err(env_error)
+        py.detach(|| inner.step(actions, buffers))
+            .map_err(env_error)
     }
 }
 

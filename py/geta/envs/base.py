@@ -30,6 +30,7 @@ class GetaEnv(gymnasium.Env, EzPickle):
             )
         self.render_mode = render_mode
         self._env = _native.Env(self.env_id, **kwargs)
+        self.geta_kwargs = dict(kwargs)
         self._seeded = False
         self.observation_space = spaces.Box(self._env.obs_low, self._env.obs_high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
