@@ -1,0 +1,186 @@
+//! Frame time of the CPU renderer at the envs' default 480×480.
+//!
+//! Anchor (same run): filling the 480×480×3 frame with a constant color, the least any renderer
+//! must do per frame. Printed after the criterion groups: ms/frame of each scene and its ratio
+//! to the anchor.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use env_core::render::{Camera, Material, Renderer, Scene, WorldFrame};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use std::f64::consts::FRAC_PI_2;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+const SIZE: usize = 480;
+
+fn cylinder_pose(radius: f64, roll: f64) -> Isometry3<f64> {
+    let axis_z = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
+    let spin = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll);
+    Isometry3::from_parts(Vector3::new(0.0, radius, 0.0).into(), spin * axis_z)
+}
+
+/// (a) The simplified planar model: cylinder, foot box, telescopic link, lump mass, ground.
+fn planar_scene() -> Scene {
+    let mut s = Scene::new(Vector3::y());
+    let r = 0.25;
+    s.cylinder(
+        cylinder_pose(r, 0.3),
+        r,
+        0.3,
+        8,
+        Material::opaque([0.85, 0.55, 0.2]),
+    );
+    s.cuboid(
+        Isometry3::translation(0.0, 2.0 * r + 0.03, 0.0),
+        Vector3::new(0.12, 0.03, 0.06),
+        Material::opaque([0.3, 0.3, 0.35]),
+    );
+    s.capsule(
+        Point3::new(0.0, 2.0 * r + 0.06, 0.0),
+        Point3::new(0.05, 1.4, 0.0),
+        0.03,
+        Material::opaque([0.6, 0.6, 0.65]),
+    );
+    s.sphere(
+        Point3::new(0.05, 1.4, 0.0),
+        0.1,
+        Material::opaque([0.2, 0.4, 0.85]),
+    );
+    s
+}
+
+/// A 16-capsule humanoid-like figure standing at `x` on top of a cylinder of radius `r`.
+fn figure(s: &mut Scene, x: f64, base: f64, lean: f64, m: Material) {
+    let p = |dx: f64, y: f64, z: f64| Point3::new(x + dx + lean * y, base + y, z);
+    let mut c = |a: Point3<f64>, b: Point3<f64>, radius: f64| s.capsule(a, b, radius, m);
+    for side in [-1.0, 1.0] {
+        let z = 0.09 * side;
+        c(p(0.05, 0.02, z), p(-0.08, 0.02, z), 0.04); // foot
+        c(p(0.0, 0.05, z), p(0.0, 0.45, z), 0.05); // shin
+        c(p(0.0, 0.47, z), p(0.0, 0.88, z), 0.065); // thigh
+        c(p(0.0, 1.36, 0.19 * side), p(0.02, 1.08, 0.21 * side), 0.04); // upper arm
+        c(p(0.02, 1.05, 0.21 * side), p(0.12, 0.84, 0.2 * side), 0.035); // forearm
+        c(p(0.12, 0.82, 0.2 * side), p(0.16, 0.76, 0.2 * side), 0.03); // hand
+    }
+    c(p(0.0, 0.92, -0.08), p(0.0, 0.92, 0.08), 0.1); // pelvis
+    c(p(0.0, 1.0, 0.0), p(0.0, 1.22, 0.0), 0.11); // abdomen
+    c(p(0.0, 1.3, -0.1), p(0.0, 1.3, 0.1), 0.12); // chest
+    c(p(0.0, 1.5, 0.0), p(0.0, 1.62, 0.0), 0.1); // neck + head
+}
+
+/// (b) The humanoid on its cylinder with a translucent ghost of the reference pose.
+fn humanoid_scene() -> Scene {
+    let mut s = Scene::new(Vector3::y());
+    let r = 0.25;
+    s.cylinder(
+        cylinder_pose(r, 0.7),
+        r,
+        0.4,
+        8,
+        Material::opaque([0.85, 0.55, 0.2]),
+    );
+    figure(
+        &mut s,
+        0.0,
+        2.0 * r,
+        0.0,
+        Material::opaque([0.75, 0.72, 0.68]),
+    );
+    figure(
+        &mut s,
+        0.04,
+        2.0 * r,
+        0.06,
+        Material::translucent([0.3, 0.9, 0.4], 0.35),
+    );
+    s
+}
+
+/// Mean time per call of `f` over about `budget`.
+fn time_per_call(budget: Duration, mut f: impl FnMut()) -> Duration {
+    f();
+    let start = Instant::now();
+    let mut n = 0u32;
+    while start.elapsed() < budget {
+        f();
+        n += 1;
+    }
+    start.elapsed() / n
+}
+
+fn bench(c: &mut Criterion) {
+    let frame = WorldFrame::y_up();
+    let planar = planar_scene();
+    let humanoid = humanoid_scene();
+    let side = Camera::side(Point3::new(0.0, 0.8, 0.0), 2.6, &frame).unwrap();
+    let three_quarter = Camera::three_quarter(Point3::new(0.0, 1.2, 0.0), 3.2, &frame).unwrap();
+    let mut renderer = Renderer::new(SIZE, SIZE).unwrap();
+    let mut fill = vec![0u8; SIZE * SIZE * 3];
+
+    let mut g = c.benchmark_group("render_480x480");
+    g.bench_function("anchor_fill_constant", |b| {
+        b.iter(|| {
+            for px in fill.chunks_exact_mut(3) {
+                px.copy_from_slice(black_box(&[120, 160, 200]));
+            }
+            black_box(&fill);
+        })
+    });
+    g.bench_function("planar_side", |b| {
+        b.iter(|| black_box(renderer.render(&planar, &side).unwrap()[0]))
+    });
+    g.bench_function("humanoid_ghost_three_quarter", |b| {
+        b.iter(|| black_box(renderer.render(&humanoid, &three_quarter).unwrap()[0]))
+    });
+    renderer.set_parallel(true);
+    g.bench_function("humanoid_ghost_three_quarter_parallel", |b| {
+        b.iter(|| black_box(renderer.render(&humanoid, &three_quarter).unwrap()[0]))
+    });
+    renderer.set_parallel(false);
+    g.finish();
+
+    // The summary: the same measurements interleaved, as ratios to the anchor of this run.
+    let budget = Duration::from_millis(1500);
+    let anchor = time_per_call(budget, || {
+        for px in fill.chunks_exact_mut(3) {
+            px.copy_from_slice(black_box(&[120, 160, 200]));
+        }
+        black_box(&fill);
+    });
+    println!(
+        "anchor (fill 480x480x3): {:.3} ms/frame",
+        anchor.as_secs_f64() * 1e3
+    );
+    for (name, scene, cam, parallel) in [
+        ("planar_side", &planar, &side, false),
+        (
+            "humanoid_ghost_three_quarter",
+            &humanoid,
+            &three_quarter,
+            false,
+        ),
+        (
+            "humanoid_ghost_three_quarter_parallel",
+            &humanoid,
+            &three_quarter,
+            true,
+        ),
+    ] {
+        renderer.set_parallel(parallel);
+        let t = time_per_call(budget, || {
+            black_box(renderer.render(scene, cam).unwrap()[0]);
+        });
+        println!(
+            "{name}: {:.3} ms/frame, {:.1}x the anchor",
+            t.as_secs_f64() * 1e3,
+            t.as_secs_f64() / anchor.as_secs_f64()
+        );
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);
