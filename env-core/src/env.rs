@@ -18,6 +18,9 @@ pub struct EnvSpec {
     pub dt: f64,
     /// Names of the values `Env::info` writes, in order.
     pub info_keys: Vec<&'static str>,
+    /// The default camera preset of `render`, and its distance from the tracked point (m).
+    pub view: crate::render::View,
+    pub camera_distance: f64,
 }
 
 impl EnvSpec {
@@ -225,6 +228,9 @@ pub trait Env: Send + Sync {
     fn observe(&self, out: &mut [f32]);
     /// Writes the info terms into `out`, in the order of `spec().info_keys`.
     fn info(&self, out: &mut [f64]);
+    /// Draws the current state into `scene` (cleared by the caller) and returns the point the
+    /// camera tracks.
+    fn draw(&self, scene: &mut crate::render::Scene) -> nalgebra::Point3<f64>;
 }
 
 #[cfg(test)]

@@ -2,7 +2,9 @@
 
 use crate::convert::{env_error, kwargs_to_config};
 use env_core::env::Env;
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, ToPyArray};
+use env_core::render::{RenderError, Renderer, Scene, View};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1, ToPyArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -11,6 +13,8 @@ use pyo3::types::PyDict;
 pub struct PyEnv {
     inner: Box<dyn Env>,
     info: Vec<f64>,
+    /// Created by the first `render` call, and again when the frame size changes.
+    canvas: Option<(Renderer, Scene)>,
 }
 
 impl PyEnv {
@@ -31,7 +35,11 @@ impl PyEnv {
         let config = kwargs_to_config(kwargs)?;
         let inner = env_core::envs::make(env_id, &config).map_err(env_error)?;
         let info = vec![0.0; inner.spec().info_keys.len()];
-        Ok(PyEnv { inner, info })
+        Ok(PyEnv {
+            inner,
+            info,
+            canvas: None,
+        })
     }
 
     #[getter]
@@ -92,6 +100,36 @@ impl PyEnv {
             outcome.terminated,
             outcome.truncated,
         ))
+    }
+
+    /// The current state as an `height × width × 3` uint8 RGB frame, from the camera preset `camera`
+    /// ("side", "front", "three_quarter"; the env's default if None), tracking the robot.
+    #[pyo3(signature = (width=480, height=480, camera=None))]
+    fn render<'py>(
+        &mut self,
+        py: Python<'py>,
+        width: usize,
+        height: usize,
+        camera: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let render_error = |e: RenderError| PyValueError::new_err(e.to_string());
+        let view = camera.map(View::parse).transpose().map_err(render_error)?;
+        let stale = self
+            .canvas
+            .as_ref()
+            .is_none_or(|(r, _)| (r.width(), r.height()) != (width, height));
+        if stale {
+            self.canvas = Some((
+                Renderer::new(width, height).map_err(render_error)?,
+                Scene::new(Vector3::z()),
+            ));
+        }
+        let (renderer, scene) = self.canvas.as_mut().expect("created above");
+        let inner = &self.inner;
+        let frame = py
+            .detach(|| env_core::envs::render(inner.as_ref(), renderer, scene, view))
+            .map_err(render_error)?;
+        Ok(PyArray1::from_slice(py, frame).reshape([height, width, 3])?)
     }
 
     /// The info terms of the last step, as a dict of floats (`diverged` as a bool).

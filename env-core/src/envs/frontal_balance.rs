@@ -1,6 +1,7 @@
 //! `geta/FrontalBalance-v0`: the frontal cart-pendulum (spec §3), its base the COP between the feet,
 //! pushed sideways at the pendulum mass.
 
+use super::draw;
 use super::planar::PlanarSim;
 use super::push::PushConfig;
 use super::reward::{RewardTerms, RewardWeights};
@@ -9,8 +10,10 @@ use crate::env::{
     require_non_negative, require_positive, validate_action, ConfigValue, Configure, Env, EnvError,
     EnvSpec, StepOutcome,
 };
+use crate::render::{Scene, View};
 use crate::rng::Rng;
 use crate::sim::models::{Frontal, FrontalParams};
+use nalgebra::{Point3, Vector3};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrontalConfig {
@@ -163,6 +166,8 @@ impl FrontalBalance {
             action_dim: 1,
             dt: config.dt,
             info_keys: INFO_KEYS.to_vec(),
+            view: View::Front,
+            camera_distance: 3.0,
         };
         Ok(FrontalBalance {
             sim: PlanarSim::new(Frontal::new(config.params), config.substeps),
@@ -291,5 +296,21 @@ impl Env for FrontalBalance {
             f64::from(u8::from(self.diverged)),
         ];
         out.copy_from_slice(&values);
+    }
+
+    /// The frontal plane is world y–z: the feet as a plate at the COP, the body as a pendulum.
+    fn draw(&self, scene: &mut Scene) -> Point3<f64> {
+        let (y, theta) = (self.sim.q[0], self.sim.q[1]);
+        let l0 = self.config.params.l0;
+        let base = Point3::new(0.0, y, 0.04);
+        let mass = Point3::new(0.0, y + l0 * theta.sin(), 0.04 + l0 * theta.cos());
+        draw::plate(
+            scene,
+            Point3::new(0.0, 0.0, 0.02),
+            Vector3::new(0.12, self.config.max_cop, 0.02),
+        );
+        draw::body(scene, base, mass);
+        draw::push(scene, mass, self.push_now, Vector3::y());
+        Point3::new(0.0, 0.0, 0.5 * l0)
     }
 }

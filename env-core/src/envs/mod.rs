@@ -1,6 +1,7 @@
 //! One module per environment, each implementing [`crate::env::Env`], and the registry that builds
 //! an env from its id and kwargs.
 
+mod draw;
 mod frontal_balance;
 mod planar;
 mod push;
@@ -13,6 +14,7 @@ pub use reward::{RewardTerms, RewardWeights};
 pub use sagittal_cylinder::{Feet, Observe, SagittalConfig, SagittalCylinder};
 
 use crate::env::{ConfigValue, Configure, Env, EnvError};
+use crate::render::{Camera, RenderError, Renderer, Scene, View, WorldFrame};
 
 /// Every env id geta registers.
 pub const ENV_IDS: [&str; 2] = [SagittalCylinder::ID, FrontalBalance::ID];
@@ -42,4 +44,24 @@ fn positive_count(key: &str, value: &ConfigValue) -> Result<usize, EnvError> {
             format!("must be an integer in 1..=1000, got {value}"),
         )),
     }
+}
+
+/// Renders `env`'s current state from `view` (the env's default preset if `None`), the camera
+/// tracking the point the env names. Returns the `H × W × 3` RGB frame held by `renderer`.
+pub fn render<'r>(
+    env: &dyn Env,
+    renderer: &'r mut Renderer,
+    scene: &mut Scene,
+    view: Option<View>,
+) -> Result<&'r [u8], RenderError> {
+    scene.clear();
+    let target = env.draw(scene);
+    let spec = env.spec();
+    let camera = Camera::preset(
+        view.unwrap_or(spec.view),
+        target,
+        spec.camera_distance,
+        &WorldFrame::z_up(),
+    )?;
+    renderer.render(scene, &camera)
 }

@@ -1,6 +1,7 @@
 //! `geta/SagittalCylinder-v0`: the sagittal simplified model (flat or geta feet, spec §1-2) balancing
 //! on a rolling cylinder, pushed at the lump mass.
 
+use super::draw;
 use super::planar::PlanarSim;
 use super::push::PushConfig;
 use super::reward::{RewardTerms, RewardWeights};
@@ -8,9 +9,10 @@ use crate::env::{
     require_non_negative, require_positive, validate_action, ConfigValue, Configure, Env, EnvError,
     EnvSpec, StepOutcome,
 };
+use crate::render::{Scene, View};
 use crate::rng::Rng;
 use crate::sim::models::{FlatFoot, GetaFoot, GetaGeometry, SagittalParams};
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Point3, Vector2, Vector3, Vector4};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Feet {
@@ -263,6 +265,8 @@ impl SagittalCylinder {
             action_dim: 2,
             dt: config.dt,
             info_keys: INFO_KEYS.to_vec(),
+            view: View::Side,
+            camera_distance: 4.5,
         };
         Ok(SagittalCylinder {
             config,
@@ -467,4 +471,48 @@ impl Env for SagittalCylinder {
         ];
         out.copy_from_slice(&values);
     }
+
+    fn draw(&self, scene: &mut Scene) -> Point3<f64> {
+        let r0 = self.config.params.r0;
+        let (centre_x, mass) = match &self.plant {
+            Plant::Flat(s) => {
+                let k = s.model.kinematics(&s.q, &s.qd);
+                draw::cylinder(scene, r0, s.q[0]);
+                // The contact is r0·θ1 ahead of the ankle; the sole spans heel to toe around the ankle.
+                let phi = s.q[0] + s.q[1];
+                draw::sole(
+                    scene,
+                    k.ankle,
+                    phi,
+                    self.config.heel_length,
+                    self.config.toe_length,
+                );
+                draw::body(scene, draw::at(k.ankle), draw::at(k.mass));
+                (r0 * s.q[0], k.mass)
+            }
+            Plant::Geta(s) => {
+                let k = s.model.kinematics(&s.q, &s.qd);
+                let theta0 = s.q[0];
+                draw::cylinder(scene, r0, theta0);
+                let (a_t, h_t) = (self.config.geta.a_t, self.config.geta.h_t);
+                let (t, n) = (
+                    Vector2::new(theta0.cos(), -theta0.sin()),
+                    Vector2::new(theta0.sin(), theta0.cos()),
+                );
+                let sole_point = k.ankle - n * SOLE_DRAWN;
+                draw::sole(scene, sole_point, theta0, 1.5 * a_t, 1.5 * a_t);
+                for side in [-1.0, 1.0] {
+                    let top = sole_point + t * (side * a_t);
+                    draw::tooth(scene, top, k.ankle - n * h_t + t * (side * a_t), theta0);
+                }
+                draw::body(scene, draw::at(k.ankle), draw::at(k.mass));
+                (r0 * theta0, k.mass)
+            }
+        };
+        draw::push(scene, draw::at(mass), self.push_now, Vector3::x());
+        Point3::new(centre_x, 0.0, 0.5 * (r0 + mass.y))
+    }
 }
+
+/// How far below the ankle the geta's sole plate is drawn (its teeth fill the rest down to h_t).
+const SOLE_DRAWN: f64 = 0.04;

@@ -20,22 +20,33 @@ class GetaEnv(gymnasium.Env, EzPickle):
     """
 
     env_id: str
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any):
-        EzPickle.__init__(self, render_mode=render_mode, **kwargs)
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera: str | None = None,
+        **kwargs: Any,
+    ):
+        EzPickle.__init__(self, render_mode=render_mode, width=width, height=height, camera=camera, **kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes'] + [None]}, got {render_mode!r}"
             )
         self.render_mode = render_mode
+        self.width, self.height, self.camera = width, height, camera
         self._env = _native.Env(self.env_id, **kwargs)
         self.geta_kwargs = dict(kwargs)
         self._seeded = False
         self.observation_space = spaces.Box(self._env.obs_low, self._env.obs_high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self._env.action_dim,), dtype=np.float32)
         self.dt = self._env.dt
+        # One frame per control step, so RecordVideo writes real-time videos.
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        if render_mode is not None:
+            self.render()  # fail now, not in the middle of an episode, on a bad width/height/camera
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -53,3 +64,13 @@ class GetaEnv(gymnasium.Env, EzPickle):
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         obs, reward, terminated, truncated = self._env.step(np.ascontiguousarray(action))
         return obs, reward, terminated, truncated, self._env.info()
+
+    def render(self):
+        """An ``(height, width, 3)`` uint8 frame (``render_mode="rgb_array"``), drawn on the CPU in Rust.
+
+        ``camera`` is ``"side"``, ``"front"`` or ``"three_quarter"``; it tracks the robot.
+        """
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        return self._env.render(self.width, self.height, self.camera)
