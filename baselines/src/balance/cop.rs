@@ -5,6 +5,7 @@
 
 use super::LqrBalance;
 use crate::control::ControlError;
+use env_core::sim::models::GetaFoot;
 
 fn n(phi: f64) -> [f64; 2] {
     [phi.sin(), phi.cos()]
@@ -40,6 +41,19 @@ pub struct GetaCopModel {
 }
 
 impl GetaCopModel {
+    /// The geometry of a geta-foot model.
+    pub fn of(model: &GetaFoot) -> Self {
+        let p = &model.params;
+        GetaCopModel {
+            r0: p.r0,
+            rho: model.rho(),
+            l0: p.l0,
+            h_t: model.geometry.h_t,
+            m2: p.m2,
+            g: p.g,
+        }
+    }
+
     /// Exact lump-mass acceleration (spec §4 step 2), q = [θ0, θ2, l]:
     /// p̈ = r0θ̈0 e_x + ρ(θ̈0 t(θ0) − θ̇0² n(θ0)) + l̈ n(ψ) + 2l̇ψ̇ t(ψ) + L(ψ̈ t(ψ) − ψ̇² n(ψ)).
     pub fn lump_acceleration(&self, q: [f64; 3], qd: [f64; 3], qdd: [f64; 3]) -> [f64; 2] {

@@ -6,6 +6,7 @@
 //! see [`crate::control::DiscreteObserver`]). All buffers are preallocated: `act` does not allocate.
 
 use crate::control::{discretize_zoh, kalman_gain, lqr, ControlError, DiscreteObserver};
+use env_core::sim::models::{FlatFoot, Frontal, GetaFoot, PlanarModel};
 use nalgebra::{DMatrix, DVector};
 
 /// Weights, rate and actuator limits of one balance loop.
@@ -167,6 +168,24 @@ pub struct LqrBalance {
 }
 
 impl LqrBalance {
+    /// The sagittal flat-foot loop from the model's exact linearization (spec §1).
+    pub fn flat(model: &FlatFoot, config: &BalanceConfig) -> Result<Self, ControlError> {
+        let (a, b) = model.state_space();
+        Self::new(BalancePlane::SagittalFlat, &a, &b, config, 0.0)
+    }
+
+    /// The sagittal geta-foot loop from the model's exact linearization (spec §2).
+    pub fn geta(model: &GetaFoot, config: &BalanceConfig) -> Result<Self, ControlError> {
+        let (a, b) = model.state_space();
+        Self::new(BalancePlane::SagittalGeta, &a, &b, config, 0.0)
+    }
+
+    /// The frontal loop (spec §3) with the measurement map U of its pendulum length.
+    pub fn frontal(model: &Frontal, config: &BalanceConfig) -> Result<Self, ControlError> {
+        let (a, b) = model.state_space();
+        Self::new(BalancePlane::Frontal, &a, &b, config, model.params.l0)
+    }
+
     /// Builds the loop for `plane` from the model's (A, B) (spec §4 state space, x = [q; q̇]).
     /// `l0` is the pendulum length of the frontal measurement map and is ignored otherwise.
     pub fn new(
