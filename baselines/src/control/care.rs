@@ -247,14 +247,82 @@ fn sign_function_estimate(
     Ok((&p + p.transpose()) * 0.5)
 }
 
+/// Error-free transformations (Knuth's TwoSum, FMA TwoProduct) for the compensated residual.
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let z = s - a;
+    (s, (a - (s - z)) + (b - z))
+}
+
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
+}
+
+/// A compensated sum of products (Ogita–Rump–Oishi Dot2): as accurate as twice the precision.
+#[derive(Clone, Copy, Default)]
+struct Dot2 {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dot2 {
+    fn add_prod(&mut self, x: f64, y: f64) {
+        let (p, e) = two_prod(x, y);
+        let (s, q) = two_sum(self.hi, p);
+        self.hi = s;
+        self.lo += q + e;
+    }
+
+    fn add(&mut self, x: f64) {
+        let (s, q) = two_sum(self.hi, x);
+        self.hi = s;
+        self.lo += q;
+    }
+
+    fn split(self) -> (f64, f64) {
+        two_sum(self.hi, self.lo)
+    }
+}
+
+/// Res(P) = AᵀP + PA − PGP + Q in compensated arithmetic. Near the solution the terms cancel to
+/// far below their size, so a plain f64 residual is rounding noise and Newton's correction from
+/// it stalls about cond·ε away from the solution (1e-8 relative on ill-conditioned cases).
 fn residual(
     a: &DMatrix<f64>,
     g: &DMatrix<f64>,
     q: &DMatrix<f64>,
     p: &DMatrix<f64>,
 ) -> DMatrix<f64> {
-    let ap = a.transpose() * p;
-    let r = &ap + ap.transpose() - p * g * p + q;
+    let n = a.nrows();
+    // GP as a double-double pair.
+    let mut gp_hi = DMatrix::<f64>::zeros(n, n);
+    let mut gp_lo = DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            let mut d = Dot2::default();
+            for k in 0..n {
+                d.add_prod(g[(i, k)], p[(k, j)]);
+            }
+            let (h, l) = d.split();
+            gp_hi[(i, j)] = h;
+            gp_lo[(i, j)] = l;
+        }
+    }
+    let mut r = DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            let mut d = Dot2::default();
+            for k in 0..n {
+                d.add_prod(a[(k, i)], p[(k, j)]);
+                d.add_prod(p[(i, k)], a[(k, j)]);
+                d.add_prod(-p[(i, k)], gp_hi[(k, j)]);
+                d.add_prod(-p[(i, k)], gp_lo[(k, j)]);
+            }
+            d.add(q[(i, j)]);
+            r[(i, j)] = d.split().0;
+        }
+    }
     (&r + r.transpose()) * 0.5
 }
 
@@ -265,23 +333,21 @@ fn newton_kleinman(
     q: &DMatrix<f64>,
     mut p: DMatrix<f64>,
 ) -> Result<DMatrix<f64>, ControlError> {
-    let mut res = residual(a, g, q, &p);
-    let mut res_norm = res.norm();
+    // Newton's method converges monotonically from a stabilizing start; the f64 residual is at
+    // rounding level long before P is, so steps are judged by their size, not by the residual.
+    let mut last_step = f64::INFINITY;
     for _ in 0..MAX_NEWTON_STEPS {
+        let res = residual(a, g, q, &p);
         let ac = a - g * &p;
         let delta = solve_lyapunov(&ac, &(-&res))?;
-        let candidate = &p + &delta;
-        let candidate = (&candidate + candidate.transpose()) * 0.5;
-        let cand_res = residual(a, g, q, &candidate);
-        let cand_norm = cand_res.norm();
-        if cand_norm.is_nan() || cand_norm >= res_norm {
+        let step = delta.norm();
+        if !step.is_finite() || step >= last_step {
             break;
         }
-        let step = delta.norm();
-        p = candidate;
-        res = cand_res;
-        res_norm = cand_norm;
-        if step <= 4.0 * f64::EPSILON * p.norm() {
+        p += &delta;
+        p = (&p + p.transpose()) * 0.5;
+        last_step = step;
+        if step <= f64::EPSILON * p.norm() {
             break;
         }
     }
