@@ -1,1 +1,34 @@
-//! (to be filled)
+//! The rapier worlds of issue 4: a floor, a free-rolling cylinder with the contact fix, joint
+//! torques as torque pairs, contact force readout and push disturbances.
+//!
+//! Building a robot on it (the humanoid of `CylinderBalance-v0`):
+//! 1. `let mut world = World::new(&WorldConfig::default())?;` (floor, cylinder of r = 0.254 m on it,
+//!    dt 1 ms, 4 substeps, gravity -z, the cylinder contact fix on).
+//! 2. Insert the links as dynamic bodies (`world.physics.insert(RigidBodyBuilder::dynamic()
+//!    .can_sleep(false), collider)`, mass properties set explicitly) and join them with
+//!    [`World::insert_multibody_joint`] (reduced coordinates; a `SphericalJointBuilder` where three
+//!    revolute axes meet, revolutes elsewhere; the root gets a free joint automatically). It zeroes
+//!    rapier's default DOF damping.
+//! 3. Describe each actuated axis as an [`ActuatedAxis`] (parent, child, axis in the parent frame,
+//!    torque limit) in an [`Actuators`]; every control step, for each physics step:
+//!    `actuators.apply(&mut world.physics.bodies, &tau, &mut applied)?; world.step();`.
+//! 4. Read foot forces with [`contact_wrench_between`] (foot vs cylinder) after the step, and push
+//!    the hip with [`World::add_push`].
+//!
+//! Rapier's math types (`Vector` = glam `DVec3`, `Pose`, `Rotation`) are used throughout; all f64.
+
+mod actuation;
+mod contact_fix;
+mod contact_readout;
+mod push;
+mod world;
+
+pub use actuation::{apply_joint_torque, apply_torque_pair, ActuatedAxis, Actuators};
+pub use contact_fix::CylinderContactDispatcher;
+pub use contact_readout::{contact_wrench, contact_wrench_between, ContactWrench};
+pub use push::Push;
+pub use world::{
+    body_angular_momentum, body_kinetic_energy, world_inertia, Cylinder, CylinderConfig,
+    CylinderInertia, FloorConfig, FloorShape, World, WorldConfig, DEFAULT_CYLINDER_RADIUS,
+    DEFAULT_DT, DEFAULT_SUBSTEPS,
+};
