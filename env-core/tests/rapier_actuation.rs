@@ -218,10 +218,10 @@ fn outer(a: Vector, b: Vector) -> Matrix {
     Matrix::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
-#[test]
-#[ignore = "under investigation: 4e-3 relative angular momentum drift"]
-fn free_floating_pair_keeps_zero_momentum_under_a_joint_torque() {
-    let mut world = empty_world(0.0, 4);
+/// Total angular momentum (about the origin) and linear momentum of a free pair after 0.3 s of
+/// a joint torque 2 cos(7 t) N m, and the largest body |I w| seen.
+fn free_pair_momenta(substeps: usize) -> (f64, f64, f64) {
+    let mut world = empty_world(0.0, substeps);
     let root = link(
         &mut world,
         5.0,
@@ -246,7 +246,7 @@ fn free_floating_pair_keeps_zero_momentum_under_a_joint_torque() {
     let (mb, _) = world.physics.multibody_joints.get(j).unwrap();
     assert_eq!(mb.ndofs(), 6 + 1);
     assert!(mb.damping().iter().all(|&d| d == 0.0), "{:?}", mb.damping());
-    let (mut worst_l, mut worst_p, mut scale_l, mut scale_p) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut scale: f64 = 0.0;
     for k in 0..300 {
         let t = k as f64 * world.dt();
         let axis = world.physics.bodies[root].rotation() * Vector::Y;
@@ -258,21 +258,34 @@ fn free_floating_pair_keeps_zero_momentum_under_a_joint_torque() {
             2.0 * (7.0 * t).cos(),
         );
         world.step();
-        let (mut l, mut p) = (Vector::ZERO, Vector::ZERO);
         for h in [root, tip] {
             let rb = &world.physics.bodies[h];
-            let iw = world_inertia(rb) * rb.angvel();
-            l += rb.mass() * rb.center_of_mass().cross(rb.linvel()) + iw;
-            p += rb.linvel() * rb.mass();
-            scale_l = scale_l.max(iw.length());
-            scale_p = scale_p.max(rb.mass() * rb.linvel().length());
+            scale = scale.max((world_inertia(rb) * rb.angvel()).length());
         }
-        worst_l = worst_l.max(l.length());
-        worst_p = worst_p.max(p.length());
     }
-    eprintln!("free pair: |L| <= {worst_l:.2e} (body |I w| up to {scale_l:.3}), |p| <= {worst_p:.2e} (body m|v| up to {scale_p:.3})");
-    assert!(scale_l > 0.01);
-    assert!(worst_l < 1e-4 * scale_l && worst_p < 1e-4 * scale_p);
+    let (mut l, mut p) = (Vector::ZERO, Vector::ZERO);
+    for h in [root, tip] {
+        let rb = &world.physics.bodies[h];
+        l += body_angular_momentum(rb, Vector::ZERO);
+        p += rb.linvel() * rb.mass();
+    }
+    (l.length(), p.length(), scale)
+}
+
+#[test]
+fn free_floating_pair_torque_adds_no_momentum_beyond_integration_error() {
+    // An internal torque pair leaves the momenta at zero; what remains is rapier's first-order
+    // multibody integration error (measured: |L| 6.5e-3, 1.6e-3, 4.1e-4 at 1, 4, 16 substeps
+    // of 1 ms), so it must shrink 4x with a 4x finer substep. An external torque would not.
+    let (l4, p4, scale) = free_pair_momenta(4);
+    let (l16, p16, _) = free_pair_momenta(16);
+    eprintln!(
+        "free pair: |L| {l4:.2e} (4 substeps), {l16:.2e} (16); |p| {p4:.2e}, {p16:.2e}; body |I w| up to {scale:.3}"
+    );
+    assert!(scale > 0.1, "the torque should have moved the pair");
+    assert!(l4 < 1e-2 * scale, "{l4} vs {scale}");
+    assert!((l16 / l4 - 0.25).abs() < 0.03, "{l16} / {l4}");
+    assert!(p4 < 1e-3 && p16 < 1e-3, "{p4} {p16}");
 }
 
 #[test]

@@ -202,6 +202,8 @@ pub struct World {
     cylinder: Option<Cylinder>,
     pushes: Vec<Push>,
     time: f64,
+    /// Bodies holding user forces after a step (workspace, to avoid an allocation per step).
+    loaded: Vec<RigidBodyHandle>,
 }
 
 impl World {
@@ -268,6 +270,7 @@ impl World {
             cylinder,
             pushes: Vec::new(),
             time: 0.0,
+            loaded: Vec::new(),
         };
         world.refresh();
         Ok(world)
@@ -420,9 +423,8 @@ impl World {
     /// shows in `RigidBody::angvel` after step k + 1, while the pose has already moved).
     /// `None` if `body` is not a multibody link.
     ///
-    /// Checked against analytic accelerations for fixed-root chains (revolute and spherical). For
-    /// a free-floating root the linear part is not yet validated: summed over a free chain it did
-    /// not conserve momentum, while the link bodies' own (lagged) velocities did.
+    /// Checked against analytic accelerations for fixed-root chains (revolute and spherical); on a
+    /// free-floating pair its momenta agree with those of the link bodies to the integration error.
     pub fn link_velocity(&self, body: RigidBodyHandle) -> Option<(Vector, Vector)> {
         let id = self.physics.multibody_joints.rigid_body_link(body)?;
         let mb = self.physics.multibody_joints.get_multibody(id.multibody)?;
@@ -439,9 +441,23 @@ impl World {
         }
         self.pushes.retain(|p| p.end() > t1);
         self.physics.step();
-        for (_, rb) in self.physics.bodies.iter_mut() {
-            rb.reset_forces(false);
-            rb.reset_torques(false);
+        // Only the loaded bodies are touched: a mutable access flags a body as modified by the
+        // user, which rapier then reprocesses at the next step.
+        self.loaded.clear();
+        self.loaded.extend(
+            self.physics
+                .bodies
+                .iter()
+                .filter(|(_, rb)| {
+                    rb.user_force() != Vector::ZERO || rb.user_torque() != Vector::ZERO
+                })
+                .map(|(h, _)| h),
+        );
+        for &h in &self.loaded {
+            if let Some(rb) = self.physics.bodies.get_mut(h) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
         }
         self.time = t1;
     }
