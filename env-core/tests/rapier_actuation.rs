@@ -345,3 +345,90 @@ fn bad_actuation_input_is_rejected_with_the_parameter_named() {
     let e = world.displace_multibody(j, &[0.0]).unwrap_err();
     assert!(e.to_string().contains("displacement"), "{e}");
 }
+
+fn spec_link(
+    name: &str,
+    parent: Option<usize>,
+    joint: JointSpec,
+    parent_to_joint: Pose,
+) -> LinkSpec {
+    LinkSpec {
+        name: name.to_string(),
+        parent,
+        joint,
+        parent_to_joint,
+        mass: 1.5,
+        com: Vector::new(0.01, -0.02, -0.1),
+        inertia: Matrix::from_cols(
+            Vector::new(0.03, 0.001, 0.0),
+            Vector::new(0.001, 0.02, 0.002),
+            Vector::new(0.0, 0.002, 0.01),
+        ),
+        colliders: vec![ColliderSpec {
+            shape: SharedShape::cuboid(0.03, 0.03, 0.1),
+            pose: Pose::from_translation(Vector::new(0.0, 0.0, -0.1)),
+            friction: 1.0,
+        }],
+    }
+}
+
+#[test]
+fn multibody_from_a_link_description_matches_independent_forward_kinematics() {
+    let j1 = Pose::from_parts(
+        Vector::new(0.0, 0.1, -0.2),
+        Rotation::from_axis_angle(Vector::X, 0.2),
+    );
+    let j2 = Pose::from_translation(Vector::new(0.0, 0.0, -0.3));
+    let axis3 = Vector::new(1.0, 0.0, 1.0).normalize();
+    let j3 = Pose::from_parts(
+        Vector::new(0.05, 0.0, -0.25),
+        Rotation::from_axis_angle(Vector::Z, -0.4),
+    );
+    let j4 = Pose::from_translation(Vector::new(0.0, -0.1, -0.2));
+    let spec = MultibodySpec {
+        links: vec![
+            spec_link("root", None, JointSpec::Fixed, Pose::IDENTITY),
+            spec_link("a", Some(0), JointSpec::Revolute { axis: Vector::Y }, j1),
+            spec_link("b", Some(1), JointSpec::Spherical, j2),
+            spec_link("c", Some(2), JointSpec::Revolute { axis: axis3 }, j3),
+            spec_link("d", Some(0), JointSpec::Fixed, j4),
+        ],
+    };
+    let mut world = empty_world(G, 1);
+    let p0 = Pose::from_parts(
+        Vector::new(0.1, 0.2, 1.5),
+        Rotation::from_axis_angle(Vector::Z, 0.3),
+    );
+    let built = spec.build(&mut world, p0, true).unwrap();
+    let (q1, q3) = (0.7, -1.1);
+    world
+        .displace_multibody(built.joints[1].unwrap(), &[q1, 0.0, 0.0, 0.0, q3])
+        .unwrap();
+    // Independent forward kinematics: T_child = T_parent * joint origin * rotation about the axis.
+    let t1 = p0 * j1 * Pose::from_rotation(Rotation::from_axis_angle(Vector::Y, q1));
+    let t2 = t1 * j2;
+    let t3 = t2 * j3 * Pose::from_rotation(Rotation::from_axis_angle(axis3, q3));
+    let t4 = p0 * j4;
+    let mut worst: f64 = 0.0;
+    for (i, t) in [p0, t1, t2, t3, t4].iter().enumerate() {
+        let rb = &world.physics.bodies[built.bodies[i]];
+        let pos = rb.position();
+        let dq = 1.0 - pos.rotation.dot(t.rotation).abs();
+        worst = worst
+            .max((pos.translation - t.translation).length())
+            .max(dq);
+        let com = t.transform_point(spec.links[i].com);
+        assert!((rb.center_of_mass() - com).length() < 1e-9, "link {i}");
+        assert!((rb.mass() - 1.5).abs() < 1e-12);
+    }
+    eprintln!("multibody FK: worst pose error {worst:.1e}");
+    assert!(worst < 1e-9, "{worst}");
+    let bad = MultibodySpec {
+        links: vec![
+            spec_link("root", None, JointSpec::Fixed, Pose::IDENTITY),
+            spec_link("a", Some(3), JointSpec::Spherical, j2),
+        ],
+    };
+    let e = bad.build(&mut world, p0, true).unwrap_err().to_string();
+    assert!(e.contains("links[1] (a).parent"), "{e}");
+}

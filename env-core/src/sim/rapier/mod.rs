@@ -4,7 +4,9 @@
 //! Building a robot on it (the humanoid of `CylinderBalance-v0`):
 //! 1. `let mut world = World::new(&WorldConfig::default())?;` (floor, cylinder of r = 0.254 m on it,
 //!    dt 1 ms, 4 substeps, gravity -z, the cylinder contact fix on).
-//! 2. Insert the links as dynamic bodies (`world.physics.insert(RigidBodyBuilder::dynamic()
+//! 2. Describe the robot as a [`MultibodySpec`] (links with explicit mass properties and
+//!    colliders, revolute/spherical/fixed joints in URDF conventions) and [`MultibodySpec::build`]
+//!    it; or, by hand, insert the links as dynamic bodies (`world.physics.insert(RigidBodyBuilder::dynamic()
 //!    .can_sleep(false), collider)`, mass properties set explicitly) and join them with
 //!    [`World::insert_multibody_joint`] (reduced coordinates; a `SphericalJointBuilder` where three
 //!    revolute axes meet, revolutes elsewhere; the root gets a free joint automatically). It zeroes
@@ -20,12 +22,14 @@
 mod actuation;
 mod contact_fix;
 mod contact_readout;
+mod multibody;
 mod push;
 mod world;
 
 pub use actuation::{apply_joint_torque, apply_torque_pair, ActuatedAxis, Actuators};
 pub use contact_fix::CylinderContactDispatcher;
 pub use contact_readout::{contact_wrench, contact_wrench_between, ContactWrench};
+pub use multibody::{BuiltMultibody, ColliderSpec, JointSpec, LinkSpec, MultibodySpec};
 pub use push::Push;
 pub use world::{
     body_angular_momentum, body_kinetic_energy, world_inertia, Cylinder, CylinderConfig,
