@@ -2,22 +2,23 @@
 //! torques as torque pairs, contact force readout and push disturbances.
 //!
 //! Building a robot on it (the humanoid of `CylinderBalance-v0`):
-//! 1. `let mut world = World::new(&WorldConfig::default())?;` (floor, cylinder of r = 0.254 m on it,
-//!    dt 1 ms, 4 substeps, gravity -z, the cylinder contact fix on).
+//! 1. `let mut world = World::new(&WorldConfig::default())?;` (floor, cylinder of r = 0.254 m on
+//!    it, dt 1 ms, 4 substeps, gravity -z, the cylinder contact fix on).
 //! 2. Describe the robot as a [`MultibodySpec`] (links with explicit mass properties and
-//!    colliders, revolute/spherical/fixed joints in URDF conventions) and [`MultibodySpec::build`]
-//!    it; or, by hand, insert the links as dynamic bodies (`world.physics.insert(RigidBodyBuilder::dynamic()
-//!    .can_sleep(false), collider)`, mass properties set explicitly) and join them with
-//!    [`World::insert_multibody_joint`] (reduced coordinates; a `SphericalJointBuilder` where three
-//!    revolute axes meet, revolutes elsewhere; the root gets a free joint automatically). It zeroes
-//!    rapier's default DOF damping.
-//! 3. Describe each actuated axis as an [`ActuatedAxis`] (parent, child, axis in the parent frame,
-//!    torque limit) in an [`Actuators`]; every control step, for each physics step:
+//!    colliders; revolute, spherical or fixed joints in URDF conventions; a spherical joint where
+//!    three revolute axes meet) and [`MultibodySpec::build`] it (a free root gets rapier's 6-DOF
+//!    joint; DOF damping is zeroed). Pose it with [`World::displace_multibody`]. Building by hand
+//!    works too: insert bodies through [`World::physics`], join them with
+//!    [`World::insert_multibody_joint`], then call [`World::refresh`].
+//! 3. Describe each actuated axis as an [`ActuatedAxis`] (parent, child, axis in the parent
+//!    frame, torque limit) in an [`Actuators`]; for each physics step:
 //!    `actuators.apply(&mut world.physics.bodies, &tau, &mut applied)?; world.step();`.
-//! 4. Read foot forces with [`contact_wrench_between`] (foot vs cylinder) after the step, and push
-//!    the hip with [`World::add_push`].
+//! 4. After the step, read foot forces with [`contact_wrench_between`] (foot vs cylinder) and link
+//!    velocities with [`World::link_velocity`] (a link body's own velocity lags one step in
+//!    rapier 0.36.1); push the hip with [`World::add_push`].
 //!
-//! Rapier's math types (`Vector` = glam `DVec3`, `Pose`, `Rotation`) are used throughout; all f64.
+//! Rapier's math types (`Vector` = glam `DVec3`, `Pose`, `Rotation`, `Matrix`) are used
+//! throughout; all f64.
 
 mod actuation;
 mod contact_fix;

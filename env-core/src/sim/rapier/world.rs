@@ -186,7 +186,7 @@ pub struct Cylinder {
 /// A rapier world with the floor, the optional cylinder and the push schedule.
 ///
 /// One [`World::step`] advances `dt`: it applies the pushes active during the step, integrates,
-/// then clears every user force and torque, so actuation (see [`super::actuation`]) is applied anew
+/// then clears every user force and torque, so actuation (see [`super::Actuators`]) is applied anew
 /// before each step. All bodies built through this type never sleep.
 ///
 /// The rapier state is public in [`World::physics`] for building robots on it (multibodies via
