@@ -10,9 +10,11 @@ use super::contact_fix::CylinderContactDispatcher;
 use super::push::Push;
 use crate::env::{require_non_negative, require_positive, EnvError};
 
-/// Physics step (s). At 1 ms with 4 substeps a free cylinder keeps its energy to 4e-5 over 10 s
-/// and a spun one settles at the analytic rolling speed to 2e-5 (see the tests of this module);
-/// the notes measured a 31-DOF humanoid at ~400 us/step there, ~115 us at 2 ms with 1 substep.
+/// Physics step (s). At 1 ms with 4 substeps a rolling cylinder keeps its mechanical energy to
+/// 1.4e-4 (half-space floor) and 7.8e-5 (box floor) of its kinetic energy over 10 s, and a spun
+/// or slid one settles at the analytic rolling speed to 2e-4 (tests/rapier_world.rs). The notes
+/// measured a 31-DOF humanoid at ~400 us/step there, ~115 us at 2 ms with 1 substep: cost scales
+/// with substeps, so an env may trade them down once its controller is shown stable.
 pub const DEFAULT_DT: f64 = 1.0e-3;
 /// Solver substeps per physics step (rapier's `num_solver_iterations`).
 pub const DEFAULT_SUBSTEPS: usize = 4;
