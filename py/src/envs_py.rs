@@ -129,7 +129,7 @@ impl PyEnv {
         let frame = py
             .detach(|| env_core::envs::render(inner.as_ref(), renderer, scene, view))
             .map_err(render_error)?;
-        Ok(PyArray1::from_slice(py, frame).reshape([height, width, 3])?)
+        PyArray1::from_slice(py, frame).reshape([height, width, 3])
     }
 
     /// The info terms of the last step, as a dict of floats (`diverged` as a bool).
