@@ -1,12 +1,14 @@
 //! The CPU ray caster: owns its frame buffers and turns a [`Scene`] seen by a [`Camera`] into an
 //! `H × W × 3` RGB frame.
 //!
-//! A frame is made in three passes over each band of rows, each pixel independent of the others
+//! A frame is made in four passes over each band of rows, each pixel independent of the others
 //! (so the result does not depend on how the rows are split or on the thread count):
 //! 1. visibility: the ground's depth initialises the z-buffer, then each opaque primitive tests
 //!    only the pixels inside its projected bounding rectangle and keeps the nearest hit and its id;
 //! 2. the same for translucent primitives into a second buffer, in front of the opaque depth;
-//! 3. shading: sky gradient, fogged ground checker, or Lambert + hemisphere-ambient on the visible
+//! 3. contact shadows: each opaque primitive near the ground darkens the ground pixels around the
+//!    projection of its bounding spheres along the light (a soft blob, not a cast shadow);
+//! 4. shading: sky gradient, fogged ground checker, or Lambert + hemisphere-ambient on the visible
 //!    primitive, with the nearest translucent surface blended over it.
 
 use super::camera::{Basis, Camera};
@@ -74,6 +76,21 @@ struct Prepared {
     source: usize,
 }
 
+/// A soft contact shadow on the ground: the segment `a`–`b` (camera-relative, in the ground
+/// plane) is the light-direction projection of an opaque primitive's bounding spheres; the ground
+/// within `radius` of it is darkened by up to `strength`.
+#[derive(Clone, Copy, Debug)]
+struct Shadow {
+    a: V,
+    b: V,
+    radius: f64,
+    strength: f64,
+    rect: Rect,
+}
+
+/// Darkest a contact shadow makes the ground (fraction of light removed).
+const SHADOW_STRENGTH: f64 = 0.45;
+
 /// Everything the passes read, fixed for one frame.
 struct Frame<'a> {
     width: usize,
@@ -87,6 +104,7 @@ struct Frame<'a> {
     lighting: Lighting,
     opaque: &'a [Prepared],
     translucent: &'a [Prepared],
+    shadows: &'a [Shadow],
 }
 
 /// A CPU renderer with fixed frame size. It owns all its buffers: after the first frame (and once
@@ -101,11 +119,14 @@ pub struct Renderer {
     ids: Vec<u32>,
     ghost_depth: Vec<f64>,
     ghost_ids: Vec<u32>,
+    /// Fraction of light reaching each ground pixel (contact shadows).
+    ground_light: Vec<f64>,
     /// Image-plane offsets of the pixel centres per column and per row (units of the focal length).
     xs: Vec<f64>,
     ys: Vec<f64>,
     opaque: Vec<Prepared>,
     translucent: Vec<Prepared>,
+    shadows: Vec<Shadow>,
     /// Tests switch culling off to compare with every ray tested against every primitive.
     #[cfg(test)]
     cull: bool,
@@ -128,10 +149,12 @@ impl Renderer {
             ids: vec![SKY; n],
             ghost_depth: vec![0.0; n],
             ghost_ids: vec![SKY; n],
+            ground_light: vec![1.0; n],
             xs: vec![0.0; width],
             ys: vec![0.0; height],
             opaque: Vec::new(),
             translucent: Vec::new(),
+            shadows: Vec::new(),
             #[cfg(test)]
             cull: true,
         })
@@ -158,7 +181,7 @@ impl Renderer {
 
     /// Addresses and capacities of every buffer, to check that frames do not reallocate.
     #[cfg(test)]
-    pub(super) fn buffer_fingerprint(&self) -> [(usize, usize); 9] {
+    pub(super) fn buffer_fingerprint(&self) -> [(usize, usize); 11] {
         [
             (self.rgb.as_ptr() as usize, self.rgb.capacity()),
             (self.depth.as_ptr() as usize, self.depth.capacity()),
@@ -175,6 +198,11 @@ impl Renderer {
                 self.translucent.as_ptr() as usize,
                 self.translucent.capacity(),
             ),
+            (
+                self.ground_light.as_ptr() as usize,
+                self.ground_light.capacity(),
+            ),
+            (self.shadows.as_ptr() as usize, self.shadows.capacity()),
         ]
     }
 
@@ -209,6 +237,7 @@ impl Renderer {
             *y = (0.5 * h as f64 - j as f64 - 0.5) / focal;
         }
         self.prepare(scene, camera.eye, &basis, focal);
+        self.prepare_shadows(scene, camera.eye, &basis, focal);
 
         let frame = Frame {
             width: w,
@@ -224,6 +253,7 @@ impl Renderer {
             lighting: scene.lighting,
             opaque: &self.opaque,
             translucent: &self.translucent,
+            shadows: &self.shadows,
         };
         let band = BAND_ROWS * w;
         if self.parallel {
@@ -232,10 +262,11 @@ impl Renderer {
                 .zip(self.ids.par_chunks_mut(band))
                 .zip(self.ghost_depth.par_chunks_mut(band))
                 .zip(self.ghost_ids.par_chunks_mut(band))
+                .zip(self.ground_light.par_chunks_mut(band))
                 .zip(self.rgb.par_chunks_mut(band * 3))
                 .enumerate()
-                .for_each(|(k, ((((depth, ids), gd), gi), rgb))| {
-                    frame.band(k * BAND_ROWS, depth, ids, gd, gi, rgb)
+                .for_each(|(k, (((((depth, ids), gd), gi), gl), rgb))| {
+                    frame.band(k * BAND_ROWS, depth, ids, gd, gi, gl, rgb)
                 });
         } else {
             frame.band(
@@ -244,6 +275,7 @@ impl Renderer {
                 &mut self.ids,
                 &mut self.ghost_depth,
                 &mut self.ghost_ids,
+                &mut self.ground_light,
                 &mut self.rgb,
             );
         }
@@ -339,6 +371,65 @@ impl Renderer {
     }
 }
 
+impl Renderer {
+    /// One contact shadow per opaque primitive near the ground: its bounding spheres projected
+    /// along the light onto the plane, fading out as the primitive rises above the ground.
+    fn prepare_shadows(&mut self, scene: &Scene, eye: Point3<f64>, basis: &Basis, focal: f64) {
+        self.shadows.clear();
+        let Some(g) = &scene.ground else {
+            return;
+        };
+        let n = g.normal.into_inner();
+        let l = scene.lighting.light.into_inner();
+        let ln = l.dot(&n);
+        if ln < 0.05 {
+            return; // light at or below the horizon: shadows would stretch to infinity
+        }
+        let p0 = g.point - eye;
+        for p in &self.opaque {
+            let [(c1, r1), (c2, r2)] = p.geom.bounds();
+            let r = r1.max(r2);
+            let (h1, h2) = ((c1 - p0).dot(&n), (c2 - p0).dot(&n));
+            // Gap between the primitive's lowest bounding point and the ground.
+            let gap = (h1 - r1).min(h2 - r2).max(0.0);
+            let fade = 1.0 - gap / (4.0 * r + 0.3);
+            if fade <= 0.0 || h1.max(h2) < 0.0 {
+                continue;
+            }
+            let a = c1 - l * (h1 / ln);
+            let b = c2 - l * (h2 / ln);
+            let radius = 1.3 * r + 0.3 * gap;
+            let Some(rect) = screen_rect(
+                &[(a, radius), (b, radius)],
+                basis,
+                focal,
+                self.width,
+                self.height,
+            ) else {
+                continue;
+            };
+            #[cfg(test)]
+            let rect = if self.cull {
+                rect
+            } else {
+                Rect {
+                    x0: 0,
+                    x1: self.width,
+                    y0: 0,
+                    y1: self.height,
+                }
+            };
+            self.shadows.push(Shadow {
+                a,
+                b,
+                radius,
+                strength: SHADOW_STRENGTH * fade,
+                rect,
+            });
+        }
+    }
+}
+
 /// The pixels whose rays can meet the union of the bounding spheres, or `None` if off screen.
 fn screen_rect(
     spheres: &[BoundSphere; 2],
@@ -421,6 +512,7 @@ impl Frame<'_> {
         ids: &mut [u32],
         ghost_depth: &mut [f64],
         ghost_ids: &mut [u32],
+        ground_light: &mut [f64],
         rgb: &mut [u8],
     ) {
         let w = self.width;
@@ -428,6 +520,10 @@ impl Frame<'_> {
         self.init_ground(row0, rows, depth, ids);
         for (k, p) in self.opaque.iter().enumerate() {
             self.visibility(p, k as u32, row0, rows, depth, ids, None);
+        }
+        ground_light.fill(1.0);
+        for s in self.shadows {
+            self.shadow(s, row0, rows, depth, ids, ground_light);
         }
         let ghosts = !self.translucent.is_empty();
         if ghosts {
@@ -450,10 +546,18 @@ impl Frame<'_> {
             for i in 0..w {
                 let idx = jj * w + i;
                 let (d, dd) = self.ray(i, j);
-                let mut c = self.shade(ids[idx], self.opaque, depth[idx], &d, dd);
+                let mut c =
+                    self.shade(ids[idx], self.opaque, depth[idx], &d, dd, ground_light[idx]);
                 if ghosts && ghost_ids[idx] != SKY {
                     let g = &self.translucent[ghost_ids[idx] as usize];
-                    let gc = self.shade(ghost_ids[idx], self.translucent, ghost_depth[idx], &d, dd);
+                    let gc = self.shade(
+                        ghost_ids[idx],
+                        self.translucent,
+                        ghost_depth[idx],
+                        &d,
+                        dd,
+                        1.0,
+                    );
                     let a = g.material.alpha;
                     for ch in 0..3 {
                         c[ch] = a * gc[ch] + (1.0 - a) * c[ch];
@@ -463,6 +567,38 @@ impl Frame<'_> {
                 for ch in 0..3 {
                     px[ch] = (c[ch].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
                 }
+            }
+        }
+    }
+
+    /// Darkens the ground pixels of this band within a shadow's radius of its segment.
+    fn shadow(
+        &self,
+        s: &Shadow,
+        row0: usize,
+        rows: usize,
+        depth: &[f64],
+        ids: &[u32],
+        light: &mut [f64],
+    ) {
+        let j0 = s.rect.y0.max(row0);
+        let j1 = s.rect.y1.min(row0 + rows);
+        let ab = s.b - s.a;
+        let abab = ab.norm_squared().max(1e-300);
+        let w = self.width;
+        for j in j0..j1 {
+            for i in s.rect.x0..s.rect.x1 {
+                let idx = (j - row0) * w + i;
+                if ids[idx] != GROUND {
+                    continue;
+                }
+                let (d, _) = self.ray(i, j);
+                let q = d * depth[idx] - s.a;
+                let u = (q.dot(&ab) / abab).clamp(0.0, 1.0);
+                let x = (q - ab * u).norm() / s.radius;
+                // Full strength within half the radius, fading linearly to the rim.
+                let f = ((1.0 - x) * 2.0).clamp(0.0, 1.0);
+                light[idx] *= 1.0 - s.strength * f;
             }
         }
     }
@@ -571,7 +707,8 @@ impl Frame<'_> {
     }
 
     /// The color of what pixel ray `d` meets at depth `t` (`id` into `prims`, or sky/ground).
-    fn shade(&self, id: u32, prims: &[Prepared], t: f64, d: &V, dd: f64) -> Rgb {
+    /// `ground_light` scales the ground's color (its contact shadows).
+    fn shade(&self, id: u32, prims: &[Prepared], t: f64, d: &V, dd: f64, ground_light: f64) -> Rgb {
         let l = &self.lighting;
         match id {
             SKY => {
@@ -591,7 +728,7 @@ impl Frame<'_> {
                 let v = (rel.dot(e2) / g.tile).floor() as i64;
                 let base = g.colors[((u + v) & 1) as usize];
                 let nn = if n.dot(d) > 0.0 { -n } else { n };
-                let c = lit(base, 1.0, &nn, l);
+                let c = lit(base, ground_light, &nn, l);
                 let dist = t * dd.sqrt();
                 let fog = ((dist - g.fog[0]) / (g.fog[1] - g.fog[0])).clamp(0.0, 1.0);
                 mix(c, l.sky_horizon, fog)

@@ -491,3 +491,63 @@ fn write_debug_pngs() {
         write_png(format!("/tmp/geta_render_{name}.png"), 480, 480, &rgb).unwrap();
     }
 }
+
+#[test]
+fn contact_shadows_darken_the_ground_around_the_light_projection() {
+    let cam = Camera::three_quarter(Point3::new(0.0, 0.3, 0.0), 3.0, &WorldFrame::y_up()).unwrap();
+    let center = Point3::new(0.0, 0.3, 0.0);
+    let mut with = Scene::new(Vector3::y());
+    with.sphere(center, 0.3, red());
+    let without = Scene::new(Vector3::y());
+    let mut r = Renderer::new(W, H).unwrap();
+    let lit = r.render(&without, &cam).unwrap().to_vec();
+    let shadowed = r.render(&with, &cam).unwrap().to_vec();
+
+    // The sphere touches the ground: full strength 0.45 within 0.5 × 1.3 r of the point where the
+    // light ray through its centre meets the ground, nothing beyond 1.3 r.
+    let l = with.lighting.light.into_inner();
+    let foot = center - l * (center.y / l.y);
+    let (inner, outer) = (0.5 * 1.3 * 0.3, 1.3 * 0.3);
+    // Independent ray–plane intersection through nalgebra's inverse view and projection.
+    let view = Isometry3::look_at_rh(&cam.eye, &cam.target, &cam.up);
+    let proj = Perspective3::new(W as f64 / H as f64, cam.fovy, 0.01, 100.0);
+    let (mut full, mut darkened) = (0, 0);
+    for y in 0..H {
+        for x in 0..W {
+            if r.pixel_hit(x, y) != Some(PixelHit::Ground) {
+                continue;
+            }
+            let ndc = Point3::new(
+                (x as f64 + 0.5) / W as f64 * 2.0 - 1.0,
+                1.0 - (y as f64 + 0.5) / H as f64 * 2.0,
+                0.5,
+            );
+            let on_ray = view.inverse() * proj.unproject_point(&ndc);
+            let dir = on_ray - cam.eye;
+            let ground = cam.eye + dir * (-cam.eye.y / dir.y);
+            let dist = (ground - foot).norm();
+            let i = (y * W + x) * 3;
+            for ch in 0..3 {
+                let (s, l) = (shadowed[i + ch] as f64, lit[i + ch] as f64);
+                assert!(s <= l, "shadows never brighten ({x}, {y})");
+                if dist > outer + 1e-3 {
+                    assert_eq!(
+                        s, l,
+                        "ground at {dist:.3} m from the shadow centre is untouched"
+                    );
+                } else if dist < inner - 1e-3 {
+                    assert!(
+                        (s - 0.55 * l).abs() <= 1.0,
+                        "({x}, {y}) ch {ch}: {s} vs 0.55 × {l}"
+                    );
+                }
+            }
+            full += (dist < inner - 1e-3) as usize;
+            darkened += (shadowed[i..i + 3] != lit[i..i + 3]) as usize;
+        }
+    }
+    assert!(
+        full > 20 && darkened > full,
+        "full {full}, darkened {darkened}"
+    );
+}
