@@ -169,7 +169,7 @@ impl Camera {
                 format!("must be finite and > 0, got {distance}"),
             ));
         }
-        if !(elevation.abs() < std::f64::consts::FRAC_PI_2) {
+        if elevation.is_nan() || elevation.abs() >= std::f64::consts::FRAC_PI_2 {
             return Err(RenderError::param(
                 "elevation",
                 format!("must be in (-pi/2, pi/2), got {elevation}"),

@@ -101,6 +101,8 @@ struct Frame<'a> {
     ground: Option<Ground>,
     /// The checker's grid directions in the ground plane.
     ground_axes: (V, V),
+    /// The two checker colors lit once: the plane has one normal, so one Lambert factor.
+    ground_colors: [Rgb; 2],
     lighting: Lighting,
     opaque: &'a [Prepared],
     translucent: &'a [Prepared],
@@ -250,6 +252,19 @@ impl Renderer {
                 .ground
                 .map(|g| plane_axes(&g.normal))
                 .unwrap_or((V::x(), V::y())),
+            ground_colors: scene
+                .ground
+                .map(|g| {
+                    // The side of the plane the eye is on is the side every ground hit faces.
+                    let n = g.normal.into_inner();
+                    let n = if (camera.eye - g.point).dot(&n) < 0.0 {
+                        -n
+                    } else {
+                        n
+                    };
+                    g.colors.map(|c| lit(c, 1.0, &n, &scene.lighting))
+                })
+                .unwrap_or_default(),
             lighting: scene.lighting,
             opaque: &self.opaque,
             translucent: &self.translucent,
@@ -722,15 +737,16 @@ impl Frame<'_> {
                     .expect("ground ids only come with a ground");
                 let p = self.eye + d * t;
                 let rel = p - g.point;
-                let n = g.normal.into_inner();
                 let (e1, e2) = &self.ground_axes;
                 let u = (rel.dot(e1) / g.tile).floor() as i64;
                 let v = (rel.dot(e2) / g.tile).floor() as i64;
-                let base = g.colors[((u + v) & 1) as usize];
-                let nn = if n.dot(d) > 0.0 { -n } else { n };
-                let c = lit(base, ground_light, &nn, l);
-                let dist = t * dd.sqrt();
-                let fog = ((dist - g.fog[0]) / (g.fog[1] - g.fog[0])).clamp(0.0, 1.0);
+                let base = self.ground_colors[((u + v) & 1) as usize];
+                let c = base.map(|x| x * ground_light);
+                let dist2 = t * t * dd;
+                if dist2 <= g.fog[0] * g.fog[0] {
+                    return c;
+                }
+                let fog = ((dist2.sqrt() - g.fog[0]) / (g.fog[1] - g.fog[0])).clamp(0.0, 1.0);
                 mix(c, l.sky_horizon, fog)
             }
             k => {
