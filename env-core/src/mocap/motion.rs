@@ -266,6 +266,10 @@ impl Motion {
         &mut self.rotations
     }
 
+    pub(crate) fn root_positions_mut(&mut self) -> &mut [Vector3<f64>] {
+        &mut self.root_positions
+    }
+
     /// Recomputes the derivatives after an in-place edit of the frames.
     pub(crate) fn refresh(&mut self) {
         self.compute_derivatives();
