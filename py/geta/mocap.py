@@ -54,7 +54,9 @@ def load(
     if isinstance(name_or_path, str) and text in clips():
         return _native.mocap_load_clip(text)
     if not os.path.exists(text):
-        raise FileNotFoundError(f"{text!r} is neither a shipped clip ({', '.join(clips())}) nor an existing file")
+        raise FileNotFoundError(
+            f"{text!r} is neither a shipped clip ({', '.join(clips())}) nor an existing file"
+        )
     return _native.mocap_load_file(
         text, length_unit=length_unit, drop_first_frame=drop_first_frame, frame_time=frame_time
     )

@@ -189,7 +189,8 @@ impl PyMotion {
         })
     }
 
-    /// The floor height of the clip (m): the lowest any foot marker reaches.
+    /// The floor height of the clip (m) under the feet's mean position. The floor is a plane fitted
+    /// to the planted feet and lowered to the lowest foot marker (see `env_core::mocap::contact`).
     #[getter]
     fn floor_height(&self) -> PyResult<f64> {
         Ok(self

@@ -6,9 +6,8 @@ here in numpy from the exposed parents, offsets and rotations.
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation, Slerp
-
 from geta import mocap
+from scipy.spatial.transform import Rotation, Slerp
 
 
 def _scipy(q_wxyz):
@@ -105,7 +104,10 @@ def test_corrected_walk_keeps_planted_feet_still():
     assert fixed.num_frames == m.num_frames
     c = m.contacts()
     none = mocap.CONTACT_STATES.index("none")
-    toe = {"left": m.joint_names.index("CC_Base_L_MidToe1"), "right": m.joint_names.index("CC_Base_R_MidToe1")}
+    toe = {
+        "left": m.joint_names.index("CC_Base_L_MidToe1"),
+        "right": m.joint_names.index("CC_Base_R_MidToe1"),
+    }
     p0, p1 = m.frame_positions(), fixed.frame_positions()
 
     def slide(p):
