@@ -15,6 +15,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// A root vector (3,) and a per-joint array (J, n), as numpy arrays.
+type RootAndJoints<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 fn err(e: MocapError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
@@ -135,11 +138,7 @@ impl PyMotion {
     }
 
     /// The pose at time t (s, clamped to [0, duration]): (root position (3,), local rotations (J, 4)).
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn sample<'py>(&self, py: Python<'py>, t: f64) -> PyResult<RootAndJoints<'py>> {
         let mut pose = Pose::identity(self.inner.num_joints());
         self.inner.sample_into(t, &mut pose).map_err(err)?;
         Ok((
@@ -155,11 +154,7 @@ impl PyMotion {
 
     /// Finite-difference velocities at t: (root linear velocity (3,), world frame; angular
     /// velocities (J, 3), each in its joint's own frame).
-    fn velocities<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn velocities<'py>(&self, py: Python<'py>, t: f64) -> PyResult<RootAndJoints<'py>> {
         let mut r = PoseRates::zeros(self.inner.num_joints());
         self.inner.rates_into(t, false, &mut r).map_err(err)?;
         Ok((
@@ -169,11 +164,7 @@ impl PyMotion {
     }
 
     /// Finite-difference accelerations at t, in the frames of `velocities`.
-    fn accelerations<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn accelerations<'py>(&self, py: Python<'py>, t: f64) -> PyResult<RootAndJoints<'py>> {
         let mut r = PoseRates::zeros(self.inner.num_joints());
         self.inner.rates_into(t, true, &mut r).map_err(err)?;
         Ok((
