@@ -6,8 +6,9 @@ here in numpy from the exposed parents, offsets and rotations.
 
 import numpy as np
 import pytest
-from geta import mocap
 from scipy.spatial.transform import Rotation, Slerp
+
+from geta import mocap
 
 
 def _scipy(q_wxyz):
