@@ -1,0 +1,4 @@
+mod pd;
+mod step1;
+mod step2;
+mod support;
