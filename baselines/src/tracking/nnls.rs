@@ -75,17 +75,24 @@ impl Nnls {
                     break;
                 }
                 first = false;
-                // Step from c towards z until the first passive coefficient hits zero.
-                let mut alpha = 1.0f64;
+                // Step from c towards z until the first passive coefficient hits zero; that one
+                // leaves the passive set (explicitly, so rounding cannot keep it at 1e-17).
+                let (mut alpha, mut leaving) = (f64::INFINITY, usize::MAX);
                 for j in 0..n {
                     if self.passive[j] && self.z[j] <= 0.0 {
-                        alpha = alpha.min(c[j] / (c[j] - self.z[j]));
+                        let ratio = c[j] / (c[j] - self.z[j]);
+                        if ratio < alpha {
+                            (alpha, leaving) = (ratio, j);
+                        }
                     }
+                }
+                if leaving == usize::MAX {
+                    alpha = 0.0;
                 }
                 for j in 0..n {
                     if self.passive[j] {
                         c[j] += alpha * (self.z[j] - c[j]);
-                        if c[j] <= 0.0 || self.z[j] <= 0.0 && c[j] <= f64::EPSILON * alpha.abs() {
+                        if j == leaving || c[j] <= 0.0 {
                             c[j] = 0.0;
                             self.passive[j] = false;
                         }

@@ -86,7 +86,7 @@ pub fn project_edge(
     r0: &Vector6<f64>,
 ) -> Result<Vector6<f64>, ContactError> {
     let axis = p1 - p2;
-    if !(axis.norm() > 0.0) {
+    if axis.norm() == 0.0 || !axis.norm().is_finite() {
         return Err(ContactError::value(
             "edge",
             format!(
