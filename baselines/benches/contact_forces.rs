@@ -66,6 +66,15 @@ fn bench(c: &mut Criterion) {
                 }
             })
         });
+        group.bench_function("algorithm1_min_force_shift", |b| {
+            b.iter(|| {
+                for (s, p) in &set {
+                    alg.solve_min_force(s, &p.w, MinForceStrategy::Shift, &mut out)
+                        .unwrap();
+                    black_box(&out);
+                }
+            })
+        });
         group.finish();
         // The ratio against the anchor, measured back to back in this run.
         let t_ref = per_solve(

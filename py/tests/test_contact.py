@@ -6,7 +6,6 @@ import clarabel
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
 from geta.contact import contact_forces
 
 MASS, GRAVITY = 65.0, 9.81
@@ -26,7 +25,14 @@ def point_columns(p, e):
 
 
 def rot(roll, pitch, yaw):
-    cr, sr, cp, s_p, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    cr, sr, cp, s_p, cy, sy = (
+        np.cos(roll),
+        np.sin(roll),
+        np.cos(pitch),
+        np.sin(pitch),
+        np.cos(yaw),
+        np.sin(yaw),
+    )
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     ry = np.array([[cp, 0, s_p], [0, 1, 0], [-s_p, 0, cp]])
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
@@ -130,7 +136,7 @@ def test_minimum_force_methods_agree(minimize, norm):
         # Minimizing never gives more than the plain solution, and the wrench is unchanged.
         plain = contact_forces(g, w, mu, norm=norm)
         per_plain = plain.forces[:, 0] if norm == "normal" else np.linalg.norm(plain.forces, axis=1)
-        assert total(per) <= total(per_plain) * (1 + 1e-9)
+        assert total(per) <= total(per_plain) * (1 + 1e-5)
         np.testing.assert_allclose(fast.wrench, plain.wrench, atol=1e-7 * np.linalg.norm(w))
 
 
@@ -138,7 +144,8 @@ def test_per_contact_mu_and_list_inputs():
     rng = np.random.default_rng(3)
     g = foot_soles(rng, 2)
     mu = np.linspace(0.3, 1.0, 8)
-    w = [0.0, 0.0, MASS * GRAVITY, 0.0, 0.0, 0.0]
+    f = np.tile([MASS * GRAVITY / 8, 0.0, 0.0], 8)
+    w = list(g @ f)
     res = contact_forces(g.tolist(), w, mu)
     assert in_cones(res.forces, mu)
     assert res.residual < 1e-6

@@ -81,7 +81,7 @@ fn algorithm1_matches_clarabel_on_1000_problems() {
 }
 
 #[test]
-#[ignore = "10,000 problems: run with --ignored (about a minute in the dev profile)"]
+#[ignore = "10,000 problems: run with --ignored (about 30 s in the dev profile)"]
 fn algorithm1_matches_clarabel_on_10000_problems() {
     residuals_agree(10_000, 2);
 }
