@@ -61,6 +61,8 @@ pub struct Algorithm1 {
     pub(super) z_gens: Vec<f64>,
     pub(super) z_n: usize,
     pub(super) lambda: [f64; MAX_COLS],
+    /// Strategy-2 (facet) steps taken by the last minimum-force solve.
+    pub(super) facet_steps: usize,
 }
 
 impl Default for Algorithm1 {
@@ -83,6 +85,7 @@ impl Algorithm1 {
             z_gens: Vec::new(),
             z_n: 0,
             lambda: [0.0; MAX_COLS],
+            facet_steps: 0,
         }
     }
 
@@ -91,6 +94,11 @@ impl Algorithm1 {
             tolerances,
             ..Self::new()
         }
+    }
+
+    /// Strategy-2 (facet) steps of the last [`Algorithm1::solve_min_force`] call.
+    pub fn last_facet_steps(&self) -> usize {
+        self.facet_steps
     }
 
     /// Grows the generator storage to 3N (no allocation once sized for the largest problem).

@@ -36,6 +36,7 @@ impl Algorithm1 {
         let start = Instant::now();
         check_target(w)?;
         self.prepare(set);
+        self.facet_steps = 0;
         let walk = self.walk(set, w, &Vector6::zeros());
         let mut iterations = walk.iterations;
         let w_hat = w - walk.residual;
@@ -61,6 +62,7 @@ impl Algorithm1 {
                 match self.facet_step(set, &w_hat, &z, eps) {
                     FacetStep::Converged => break,
                     FacetStep::Moved(z_next) => {
+                        self.facet_steps += 1;
                         z = z_next;
                         continue;
                     }

@@ -122,6 +122,7 @@ fn min_force_agrees(reachable: bool, count: usize, seed: u64) -> f64 {
     let mut alg = Algorithm1::new();
     let mut out = ContactForces::zeros(1);
     let mut worst = 0.0f64;
+    let mut facet_steps = 0;
     for index in 0..count {
         let mu = rng.uniform_in(0.3, 1.0);
         let g = if index % 2 == 0 {
@@ -144,6 +145,7 @@ fn min_force_agrees(reachable: bool, count: usize, seed: u64) -> f64 {
                 let sigma_ref = set.sigma(&reference.forces);
                 for strategy in [MinForceStrategy::Shift, MinForceStrategy::Hybrid] {
                     alg.solve_min_force(&set, &w, strategy, &mut out).unwrap();
+                    facet_steps += alg.last_facet_steps();
                     let context = format!("problem {index} ({norm:?}, {total:?}, {strategy:?})");
                     assert_in_cones(&set, &out, &context);
                     assert!(
@@ -168,6 +170,11 @@ fn min_force_agrees(reachable: bool, count: usize, seed: u64) -> f64 {
             }
         }
     }
+    if reachable {
+        // Interior targets: the hybrid's facet walk (Strategy 2) does take steps.
+        assert!(facet_steps > 0);
+    }
+    eprintln!("{facet_steps} facet steps over {count} problems");
     worst
 }
 
