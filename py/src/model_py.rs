@@ -6,7 +6,7 @@ use env_core::dynamics::{self, Data};
 use env_core::model::humanoid::{self, Feet};
 use env_core::model::{ModelError, Robot as CoreRobot};
 use nalgebra::{DMatrix, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 

@@ -119,7 +119,7 @@ def test_wrong_shapes_and_values_raise_value_errors():
         robot.jacobian(q, "l_foot", point=[1.0, 2.0])
     with pytest.raises(ValueError, match="v must have shape"):
         robot.v_to_pinocchio(q, np.zeros(3))
-    with pytest.raises(TypeError):
-        robot.com("not an array")
+    with pytest.raises(ValueError, match="could not convert"):
+        robot.com(["not", "numbers"] * 16)
     # Lists are accepted like arrays.
     assert robot.com(list(q)).shape == (3,)
