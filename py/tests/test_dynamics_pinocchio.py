@@ -9,16 +9,14 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-
 from geta.model import Robot, humanoid
 
 pin = pytest.importorskip("pinocchio")
 
 N_STATES = 1000
 RTOL = 1e-9
-DEEPMIMIC = pathlib.Path(__file__).resolve().parents[3] / "shared" / "data" / "models" / "deepmimic_humanoid.urdf"
-if not DEEPMIMIC.exists():
-    DEEPMIMIC = pathlib.Path("/work/shared/data/models/deepmimic_humanoid.urdf")
+# The shared data folder sits beside the repository (../shared from the repo root).
+DEEPMIMIC = pathlib.Path(__file__).resolve().parents[3] / "shared/data/models/deepmimic_humanoid.urdf"
 
 
 def spherical_as_revolute_triples(src: pathlib.Path, dst: pathlib.Path) -> None:
@@ -52,7 +50,8 @@ def talos_urdf() -> pathlib.Path:
     erd = pytest.importorskip(
         "example_robot_data", reason="example-robot-data is not installed (not in the test extra: >20 MB)"
     )
-    path = pathlib.Path(erd.getModelPath("talos_data/robots/talos_reduced.urdf")) / "talos_data/robots/talos_reduced.urdf"
+    rel = "talos_data/robots/talos_reduced.urdf"
+    path = pathlib.Path(erd.getModelPath(rel)) / rel
     if not path.exists():
         pytest.skip(f"example-robot-data ships no Talos URDF at {path}")
     return path
@@ -134,7 +133,12 @@ def test_dynamics_match_pinocchio_on_random_states(pair):
         f = model.frames[model.getFrameId(link)]
         frame_ids.append(
             model.addFrame(
-                pin.Frame(f"{link}_point", f.parentJoint, f.placement * pin.SE3(np.eye(3), point), pin.FrameType.OP_FRAME)
+                pin.Frame(
+                    f"{link}_point",
+                    f.parentJoint,
+                    f.placement * pin.SE3(np.eye(3), point),
+                    pin.FrameType.OP_FRAME,
+                )
             )
         )
     data = model.createData()
@@ -146,10 +150,12 @@ def test_dynamics_match_pinocchio_on_random_states(pair):
         m_ref = pin.crba(model, data, qp)
         m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
         worst["M"] = max(worst["M"], close(robot.mass_matrix(q)[np.ix_(p, p)], m_ref))
-        worst["c"] = max(worst["c"], close(robot.nonlinear_effects(q, v)[p], pin.nonLinearEffects(model, data, qp, vp)))
+        c_ref = pin.nonLinearEffects(model, data, qp, vp)
+        worst["c"] = max(worst["c"], close(robot.nonlinear_effects(q, v)[p], c_ref))
         tau = robot.inverse_dynamics(q, v, a)
         worst["rnea"] = max(worst["rnea"], close(tau[p], pin.rnea(model, data, qp, vp, ap)))
-        worst["aba"] = max(worst["aba"], close(robot.forward_dynamics(q, v, tau)[p], pin.aba(model, data, qp, vp, tau[p])))
+        a_ref = pin.aba(model, data, qp, vp, tau[p])
+        worst["aba"] = max(worst["aba"], close(robot.forward_dynamics(q, v, tau)[p], a_ref))
         worst["com"] = max(worst["com"], close(robot.com(q), pin.centerOfMass(model, data, qp)))
         pin.forwardKinematics(model, data, qp, vp, np.zeros(model.nv))
         pin.updateFramePlacements(model, data)

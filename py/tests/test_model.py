@@ -4,10 +4,15 @@ import os
 
 import numpy as np
 import pytest
-
 from geta.model import Robot, humanoid
 
-LINK = '<link name="{0}"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1"/></inertial></link>'
+LINK = (
+    '<link name="{0}"><inertial><mass value="{1}"/><inertia ixx="{2}" iyy="{3}" izz="0.1"/></inertial></link>'
+)
+
+
+def link(name, mass=1, ixx=0.1, iyy=0.1):
+    return LINK.format(name, mass, ixx, iyy)
 
 
 def urdf(*parts):
@@ -65,19 +70,19 @@ def test_link_pose_and_com_of_a_pendulum():
 @pytest.mark.parametrize(
     "text, match",
     [
-        (urdf(LINK.format("a"), joint("j", "a", "missing")), "missing link \"missing\""),
-        (urdf(LINK.format("a"), LINK.format("b"), joint("j1", "a", "b"), joint("j2", "b", "a")), "cycle"),
+        (urdf(link("a"), joint("j", "a", "missing")), 'missing link "missing"'),
+        (urdf(link("a"), link("b"), joint("j1", "a", "b"), joint("j2", "b", "a")), "cycle"),
         (
-            urdf(LINK.format("a"), LINK.format("b"), LINK.format("c"), joint("j1", "a", "b"), joint("j2", "c", "b")),
+            urdf(*map(link, "abc"), joint("j1", "a", "b"), joint("j2", "c", "b")),
             "child of both",
         ),
         (
-            urdf('<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="-1" izz="1"/></inertial></link>'),
+            urdf(link("a", iyy=-1)),
             'link "a".*not positive definite',
         ),
-        (urdf('<link name="a"><inertial><mass value="0"/><inertia ixx="1" iyy="1" izz="1"/></inertial></link>'), "mass"),
-        (urdf(LINK.format("a"), LINK.format("b"), joint("j", "a", "b", kind="ball")), 'joint "j".*unknown type "ball"'),
-        (urdf(LINK.format("a"), LINK.format("b"), joint("j", "a", "b").replace("<limit", "<nolimit")), "<limit>"),
+        (urdf(link("a", mass=0)), "mass"),
+        (urdf(link("a"), link("b"), joint("j", "a", "b", kind="ball")), 'joint "j".*unknown type "ball"'),
+        (urdf(link("a"), link("b"), joint("j", "a", "b").replace("<limit", "<nolimit")), "<limit>"),
         ("<robot><link name='a'>", "invalid URDF XML"),
         ("<model/>", "expected <robot>"),
     ],
