@@ -9,6 +9,7 @@ use nalgebra::{DMatrix, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 fn model_err(e: ModelError) -> PyErr {
     match e {
@@ -383,6 +384,25 @@ impl PyRobot {
         let mut out = vec![0.0; self.robot.nq];
         self.robot.integrate(&q, &v, dt, &mut out);
         Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// The sole under a foot link, from the bottom faces of its box collisions: a dict with
+    /// ``corners`` (4 x 3, link frame: heel-right, heel-left, toe-left, toe-right),
+    /// ``ankle_to_heel``, ``ankle_to_toe`` and ``ankle_height`` (m); ``None`` if the link has no box.
+    fn sole<'py>(&self, py: Python<'py>, link: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(sole) = self.robot.sole(self.link(link)?) else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        let corners: Vec<Vec<f64>> = sole.corners.iter().map(|c| c.as_slice().to_vec()).collect();
+        d.set_item(
+            "corners",
+            PyArray2::from_vec2(py, &corners).expect("rows of 3"),
+        )?;
+        d.set_item("ankle_to_heel", sole.ankle_to_heel)?;
+        d.set_item("ankle_to_toe", sole.ankle_to_toe)?;
+        d.set_item("ankle_height", sole.ankle_height)?;
+        Ok(Some(d))
     }
 
     fn __repr__(&self) -> String {

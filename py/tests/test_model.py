@@ -48,6 +48,13 @@ def test_humanoid_matches_the_dissertation_robot(feet):
     lo, hi = robot.joint_limits
     assert np.all(lo < hi) and np.all(robot.effort_limits > 0)
     assert Robot.from_urdf(robot.urdf_path).joint_names == names
+    teeth = 0.03 if feet == "geta" else 0.0
+    for foot in ("l_foot", "r_foot"):
+        sole = robot.sole(foot)
+        assert (sole["ankle_to_heel"], sole["ankle_to_toe"]) == pytest.approx((0.06, 0.19))
+        assert sole["ankle_height"] == pytest.approx(0.075 + teeth)
+        assert sole["corners"].shape == (4, 3)
+    assert robot.sole("head") is None
 
 
 def test_link_pose_and_com_of_a_pendulum():

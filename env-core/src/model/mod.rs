@@ -27,3 +27,6 @@ mod urdf;
 pub use error::ModelError;
 pub use robot::{Body, BodyJoint, Joint, Link, Robot, Sole, BASE_NQ, BASE_NV};
 pub use urdf::{parse_urdf, Collision, JointKind, Limits, Shape, UrdfJoint, UrdfLink, UrdfModel};
+
+#[cfg(test)]
+mod tests;
