@@ -97,8 +97,8 @@ pub fn link_pose(robot: &Robot, data: &Data, link: usize) -> Se3 {
     data.world_from_body[l.body].compose(&l.placement)
 }
 
-/// Fills `data.world_s` for the bodies on the path from `body` to the root, and returns nothing
-/// else; columns of other bodies are left stale.
+/// Fills `data.world_s` for the bodies on the path from `body` to the root; the columns of other
+/// bodies are left as they were.
 fn world_columns_to_root(robot: &Robot, data: &mut Data, body: usize) {
     let mut i = Some(body);
     while let Some(b) = i {
