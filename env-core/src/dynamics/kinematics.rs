@@ -91,6 +91,31 @@ pub fn forward_kinematics_velocity(robot: &Robot, data: &mut Data, q: &[f64], v:
     }
 }
 
+/// Poses of the bodies from the root to `body` only: a Jacobian needs no other.
+fn chain_kinematics(robot: &Robot, data: &mut Data, q: &[f64], body: usize) {
+    assert_eq!(q.len(), robot.nq, "q must have nq entries");
+    let mut path = std::mem::take(&mut data.path);
+    path.clear();
+    let mut i = Some(body);
+    while let Some(b) = i {
+        path.push(b);
+        i = robot.bodies[b].parent;
+    }
+    for &b in path.iter().rev() {
+        if b == 0 {
+            data.parent_from_body[0] = base_pose(q);
+            data.world_from_body[0] = data.parent_from_body[0];
+        } else {
+            let bd = &robot.bodies[b];
+            let p = bd.parent.expect("only the base has no parent");
+            let m = joint_transform(&bd.joint_placement, &bd.joint, q[BASE_NQ + b - 1]);
+            data.parent_from_body[b] = m;
+            data.world_from_body[b] = data.world_from_body[p].compose(&m);
+        }
+    }
+    data.path = path;
+}
+
 /// World pose of `link` (after [`forward_kinematics`]).
 pub fn link_pose(robot: &Robot, data: &Data, link: usize) -> Se3 {
     let l = &robot.links[link];
@@ -122,8 +147,8 @@ fn world_columns_to_root(robot: &Robot, data: &mut Data, body: usize) {
 }
 
 /// The 6 x nv Jacobian of a point of `link` (`point` in the link frame): rows 0..3 map `v` to the
-/// point's velocity, rows 3..6 to the link's angular velocity, both in world axes. Computes
-/// forward kinematics; the result is `data.jacobian`.
+/// point's velocity, rows 3..6 to the link's angular velocity, both in world axes. Updates the
+/// poses of the link's ancestors only; the result is `data.jacobian`.
 pub fn jacobian<'d>(
     robot: &Robot,
     data: &'d mut Data,
@@ -131,8 +156,8 @@ pub fn jacobian<'d>(
     link: usize,
     point: &Vector3<f64>,
 ) -> &'d nalgebra::DMatrix<f64> {
-    forward_kinematics(robot, data, q);
     let body = robot.links[link].body;
+    chain_kinematics(robot, data, q, body);
     let p = link_pose(robot, data, link).act_point(point);
     world_columns_to_root(robot, data, body);
     data.jacobian.fill(0.0);

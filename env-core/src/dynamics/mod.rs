@@ -68,6 +68,8 @@ pub struct Data {
     u_col: Vec<Force>,
     d_inv: Vec<f64>,
     u_bias: Vec<f64>,
+    // Bodies from a link to the root, for the Jacobian.
+    path: Vec<usize>,
 }
 
 impl Data {
@@ -95,6 +97,7 @@ impl Data {
             u_col: vec![Force::ZERO; nb],
             d_inv: vec![0.0; nb],
             u_bias: vec![0.0; nb],
+            path: Vec::with_capacity(nb),
         }
     }
 }
