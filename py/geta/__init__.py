@@ -3,11 +3,11 @@
 Importing geta registers its environments with gymnasium under the ``geta/`` namespace.
 """
 
-from geta import baselines, control, mocap
+from geta import baselines, control, mocap, model
 from geta._native import __version__
 from geta._registration import register_envs
 from geta.evaluation import Evaluation, evaluate
 
 register_envs()
 
-__all__ = ["Evaluation", "__version__", "baselines", "control", "evaluate", "mocap"]
+__all__ = ["Evaluation", "__version__", "baselines", "control", "evaluate", "mocap", "model"]

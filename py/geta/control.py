@@ -13,8 +13,19 @@ import numpy as np
 
 from geta import _native
 from geta._native import LqrBalance
+from geta.contact import ContactForces, contact_forces
 
-__all__ = ["LQRResult", "LqrBalance", "discretize_zoh", "expm", "kalman_gain", "lqr", "solve_care"]
+__all__ = [
+    "ContactForces",
+    "LQRResult",
+    "LqrBalance",
+    "contact_forces",
+    "discretize_zoh",
+    "expm",
+    "kalman_gain",
+    "lqr",
+    "solve_care",
+]
 
 
 class LQRResult(NamedTuple):

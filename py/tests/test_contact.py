@@ -6,6 +6,7 @@ import clarabel
 import numpy as np
 import pytest
 import scipy.sparse as sp
+
 from geta.contact import contact_forces
 
 MASS, GRAVITY = 65.0, 9.81

@@ -4,6 +4,7 @@ import os
 
 import numpy as np
 import pytest
+
 from geta.model import Robot, humanoid
 
 LINK = (
