@@ -4,6 +4,7 @@ Pinocchio (``pin``) is a test-only reference. Each robot is loaded by both from 
 states are converted with ``q_to_pinocchio`` / ``v_to_pinocchio``.
 """
 
+import importlib.metadata
 import pathlib
 import xml.etree.ElementTree as ET
 
@@ -48,11 +49,13 @@ def spherical_as_revolute_triples(src: pathlib.Path, dst: pathlib.Path) -> None:
 
 
 def talos_urdf() -> pathlib.Path:
-    erd = pytest.importorskip(
-        "example_robot_data", reason="example-robot-data is not installed (not in the test extra: >20 MB)"
-    )
-    rel = "talos_data/robots/talos_reduced.urdf"
-    path = pathlib.Path(erd.getModelPath(rel)) / rel
+    # example-robot-data (a cmeel wheel) installs its robots under cmeel.prefix/share, with no module.
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed")
+    rel = "cmeel.prefix/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
+    path = pathlib.Path(dist.locate_file(rel))
     if not path.exists():
         pytest.skip(f"example-robot-data ships no Talos URDF at {path}")
     return path

@@ -176,7 +176,9 @@ fn parse_origin(owner: &str, n: &Node) -> Result<Se3, ModelError> {
     Ok(Se3::from_xyz_rpy(xyz, rpy))
 }
 
-fn parse_inertial(link: &str, n: &Node) -> Result<Inertia, ModelError> {
+/// `None` for an explicitly massless link (mass 0 and zero inertia), as frame-only links in many
+/// published URDFs (e.g. Talos's sensor frames) are written.
+fn parse_inertial(link: &str, n: &Node) -> Result<Option<Inertia>, ModelError> {
     let bad = |reason: String| ModelError::Inertia {
         link: link.to_string(),
         reason,
@@ -184,9 +186,6 @@ fn parse_inertial(link: &str, n: &Node) -> Result<Inertia, ModelError> {
     let origin = parse_origin(link, n)?;
     let mass_el = child(n, "mass").ok_or_else(|| bad("no <mass>".into()))?;
     let mass = req_f64(link, &mass_el, "value")?;
-    if mass <= 0.0 {
-        return Err(bad(format!("mass {mass} must be > 0")));
-    }
     let i = child(n, "inertia").ok_or_else(|| bad("no <inertia>".into()))?;
     let g = |a: &str| req_f64(link, &i, a);
     let (ixx, iyy, izz) = (g("ixx")?, g("iyy")?, g("izz")?);
@@ -194,19 +193,30 @@ fn parse_inertial(link: &str, n: &Node) -> Result<Inertia, ModelError> {
     let ixz = attr_f64(link, &i, "ixz")?.unwrap_or(0.0);
     let iyz = attr_f64(link, &i, "iyz")?.unwrap_or(0.0);
     let local = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+    if mass == 0.0 && local.iter().all(|&v| v == 0.0) {
+        return Ok(None);
+    }
+    if mass <= 0.0 {
+        return Err(bad(format!(
+            "mass {mass} must be > 0 (or 0 with a zero inertia for a massless link)"
+        )));
+    }
     let eig = local.symmetric_eigenvalues();
     let min = eig.min();
-    if min <= 0.0 {
+    // A point mass (all-zero inertia, as published URDFs write sensor frames) is the one singular
+    // inertia accepted: it is a valid rigid body once merged into its parent.
+    let point_mass = local.iter().all(|&v| v == 0.0);
+    if min <= 0.0 && !point_mass {
         return Err(bad(format!(
             "the rotational inertia is not positive definite (smallest eigenvalue {min:e})"
         )));
     }
     let r = origin.rotation;
-    Ok(Inertia {
+    Ok(Some(Inertia {
         mass,
         com: origin.translation,
         inertia_com: r * local * r.transpose(),
-    })
+    }))
 }
 
 fn parse_collision(link: &str, n: &Node) -> Result<Option<Collision>, ModelError> {
@@ -259,7 +269,7 @@ fn parse_link(n: &Node) -> Result<UrdfLink, ModelError> {
         })?
         .to_string();
     let inertia = match child(n, "inertial") {
-        Some(i) => Some(parse_inertial(&name, &i)?),
+        Some(i) => parse_inertial(&name, &i)?,
         None => None,
     };
     let mut collisions = Vec::new();
@@ -303,18 +313,13 @@ fn parse_joint(
         element: owner.clone(),
         what: "attribute \"type\"".into(),
     })?;
-    if child(n, "mimic").is_some() {
-        return Err(ModelError::InvalidValue {
-            element: owner,
-            attribute: "mimic".into(),
-            value: "present".into(),
-            expected: "no <mimic> (mimic joints are not supported)".into(),
-        });
-    }
+    // <mimic> is read as an independent joint, as Pinocchio's buildModelFromUrdf does by default.
     let parent = link_ref(&owner, n, "parent")?;
     let child_link = link_ref(&owner, n, "child")?;
     let origin = parse_origin(&owner, n)?;
+    // A fixed joint's axis means nothing (published URDFs write "0 0 0" there).
     let axis = match child(n, "axis").and_then(|a| a.attribute("xyz")) {
+        Some(_) if type_str == "fixed" => Vector3::x(),
         Some(t) => {
             let a = Vector3::from(parse_floats::<3>(&owner, "axis xyz", t)?);
             let norm = a.norm();
