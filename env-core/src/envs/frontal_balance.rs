@@ -5,7 +5,7 @@ use super::draw;
 use super::planar::PlanarSim;
 use super::push::PushConfig;
 use super::reward::{RewardTerms, RewardWeights};
-use super::sagittal_cylinder::Observe;
+use super::sagittal_cylinder::{self, Observe};
 use crate::env::{
     require_non_negative, require_positive, validate_action, ConfigValue, Configure, Env, EnvError,
     EnvSpec, StepOutcome,
@@ -90,18 +90,7 @@ impl Configure for FrontalConfig {
             "substeps" => self.substeps = super::positive_count(key, value)?,
             "max_force" => self.max_force = value.as_f64(key)?,
             "obs_noise" => self.obs_noise = value.as_f64(key)?,
-            "observe" => {
-                self.observe = match value.as_str(key)? {
-                    "state" => Observe::State,
-                    "measured" => Observe::Measured,
-                    s => {
-                        return Err(EnvError::config(
-                            key,
-                            format!("must be \"state\" or \"measured\", got {s:?}"),
-                        ))
-                    }
-                }
-            }
+            "observe" => self.observe = Observe::parse(key, value)?,
             "reset_noise_scale" => self.reset_noise_scale = value.as_f64(key)?,
             "fall_angle" => self.fall_angle = value.as_f64(key)?,
             "max_cop" => self.max_cop = value.as_f64(key)?,
@@ -198,14 +187,7 @@ impl FrontalBalance {
     }
 
     fn draw_noise(&mut self) {
-        let sigma = self.config.obs_noise;
-        for v in self.noise.iter_mut() {
-            *v = if sigma > 0.0 {
-                sigma * self.rng.normal()
-            } else {
-                0.0
-            };
-        }
+        sagittal_cylinder::draw_noise(&mut self.rng, self.config.obs_noise, &mut self.noise);
     }
 }
 

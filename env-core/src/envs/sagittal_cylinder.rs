@@ -41,6 +41,30 @@ pub enum Observe {
     Measured,
 }
 
+impl Observe {
+    pub fn parse(key: &str, value: &ConfigValue) -> Result<Observe, EnvError> {
+        match value.as_str(key)? {
+            "state" => Ok(Observe::State),
+            "measured" => Ok(Observe::Measured),
+            s => Err(EnvError::config(
+                key,
+                format!("must be \"state\" or \"measured\", got {s:?}"),
+            )),
+        }
+    }
+}
+
+/// Fresh Gaussian observation noise of standard deviation `sigma` (no draws when it is 0).
+pub(super) fn draw_noise(rng: &mut Rng, sigma: f64, noise: &mut [f64]) {
+    for v in noise.iter_mut() {
+        *v = if sigma > 0.0 {
+            sigma * rng.normal()
+        } else {
+            0.0
+        };
+    }
+}
+
 /// Configuration of `SagittalCylinder-v0`; every field is a kwarg of the same name.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SagittalConfig {
@@ -142,18 +166,7 @@ impl Configure for SagittalConfig {
             "max_torque" => self.max_torque = value.as_f64(key)?,
             "max_force" => self.max_force = value.as_f64(key)?,
             "obs_noise" => self.obs_noise = value.as_f64(key)?,
-            "observe" => {
-                self.observe = match value.as_str(key)? {
-                    "state" => Observe::State,
-                    "measured" => Observe::Measured,
-                    s => {
-                        return Err(EnvError::config(
-                            key,
-                            format!("must be \"state\" or \"measured\", got {s:?}"),
-                        ))
-                    }
-                }
-            }
+            "observe" => self.observe = Observe::parse(key, value)?,
             "reset_noise_scale" => self.reset_noise_scale = value.as_f64(key)?,
             "fall_angle" => self.fall_angle = value.as_f64(key)?,
             "max_leg_travel" => self.max_leg_travel = value.as_f64(key)?,
@@ -361,14 +374,7 @@ impl SagittalCylinder {
     }
 
     fn draw_noise(&mut self) {
-        let sigma = self.config.obs_noise;
-        for v in self.noise.iter_mut() {
-            *v = if sigma > 0.0 {
-                sigma * self.rng.normal()
-            } else {
-                0.0
-            };
-        }
+        draw_noise(&mut self.rng, self.config.obs_noise, &mut self.noise);
     }
 }
 
