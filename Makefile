@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 export PYO3_PYTHON := $(abspath $(PY))
 export VIRTUAL_ENV := $(abspath $(VENV))
 
-.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust clean
+.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust bench-dynamics clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +46,11 @@ bench-rust:
 
 bench: develop
 	$(PY) evals/bench_step.py
+	$(PY) evals/bench_vector.py
+
+bench-dynamics: develop
+	$(PY) -m pip install -q cmeel-eigen cmeel-urdfdom-headers
+	$(PY) evals/bench_dynamics.py
 
 clean:
 	cargo clean
