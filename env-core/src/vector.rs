@@ -58,6 +58,89 @@ struct Slot {
     ended: bool,
 }
 
+/// One env's slot, action row and output rows, as the batch iterators zip them.
+type StepRow<'a> = (
+    (
+        (
+            (
+                (
+                    (
+                        (((&'a mut Slot, &'a [f64]), &'a mut [f32]), &'a mut [f64]),
+                        &'a mut [f32],
+                    ),
+                    &'a mut [f64],
+                ),
+                &'a mut f64,
+            ),
+            &'a mut bool,
+        ),
+        &'a mut bool,
+    ),
+    &'a mut bool,
+);
+
+/// The output rows of one env.
+struct Out<'a> {
+    o: &'a mut [f32],
+    inf: &'a mut [f64],
+    fo: &'a mut [f32],
+    fi: &'a mut [f64],
+    r: &'a mut f64,
+    te: &'a mut bool,
+    tr: &'a mut bool,
+    hf: &'a mut bool,
+}
+
+/// Steps one env (or resets it, for NextStep after an ended episode) and writes its rows.
+fn step_slot(
+    slot: &mut Slot,
+    mode: AutoresetMode,
+    limit: Option<usize>,
+    action: &[f64],
+    out: Out<'_>,
+) -> Result<(), EnvError> {
+    let Out {
+        o,
+        inf,
+        fo,
+        fi,
+        r,
+        te,
+        tr,
+        hf,
+    } = out;
+    *hf = false;
+    if slot.ended && mode == AutoresetMode::NextStep {
+        slot.env.reset(None)?;
+        slot.elapsed = 0;
+        slot.ended = false;
+        (*r, *te, *tr) = (0.0, false, false);
+        slot.env.observe(o);
+        slot.env.info(inf);
+        return Ok(());
+    }
+    let outcome = slot.env.step(action)?;
+    slot.elapsed += 1;
+    let timed_out = limit.is_some_and(|l| slot.elapsed >= l);
+    (*r, *te, *tr) = (
+        outcome.reward,
+        outcome.terminated,
+        outcome.truncated || timed_out,
+    );
+    slot.ended = *te || *tr;
+    if slot.ended && mode == AutoresetMode::SameStep {
+        slot.env.observe(fo);
+        slot.env.info(fi);
+        *hf = true;
+        slot.env.reset(None)?;
+        slot.elapsed = 0;
+        slot.ended = false;
+    }
+    slot.env.observe(o);
+    slot.env.info(inf);
+    Ok(())
+}
+
 pub struct VectorEnv {
     slots: Vec<Slot>,
     pool: rayon::ThreadPool,
@@ -216,51 +299,54 @@ impl VectorEnv {
             }
         }
         let (mode, limit) = (self.mode, self.max_episode_steps);
-        self.pool.install(|| {
+        let step = |(((((((((slot, a), o), inf), fo), fi), r), te), tr), hf): StepRow<'_>| {
+            step_slot(
+                slot,
+                mode,
+                limit,
+                a,
+                Out {
+                    o,
+                    inf,
+                    fo,
+                    fi,
+                    r,
+                    te,
+                    tr,
+                    hf,
+                },
+            )
+        };
+        if self.pool.current_num_threads() == 1 {
+            // One thread: stay on the caller's thread; a pool hand-off costs ~0.1 ms per call here.
             self.slots
-                .par_iter_mut()
-                .zip(actions.par_chunks(ad))
-                .zip(out.obs.par_chunks_mut(od))
-                .zip(out.info.par_chunks_mut(id))
-                .zip(out.final_obs.par_chunks_mut(od))
-                .zip(out.final_info.par_chunks_mut(id))
-                .zip(out.rewards.par_iter_mut())
-                .zip(out.terminated.par_iter_mut())
-                .zip(out.truncated.par_iter_mut())
-                .zip(out.has_final.par_iter_mut())
-                .try_for_each(|(((((((((slot, a), o), inf), fo), fi), r), te), tr), hf)| {
-                    *hf = false;
-                    if slot.ended && mode == AutoresetMode::NextStep {
-                        slot.env.reset(None)?;
-                        slot.elapsed = 0;
-                        slot.ended = false;
-                        (*r, *te, *tr) = (0.0, false, false);
-                        slot.env.observe(o);
-                        slot.env.info(inf);
-                        return Ok(());
-                    }
-                    let outcome = slot.env.step(a)?;
-                    slot.elapsed += 1;
-                    let timed_out = limit.is_some_and(|l| slot.elapsed >= l);
-                    (*r, *te, *tr) = (
-                        outcome.reward,
-                        outcome.terminated,
-                        outcome.truncated || timed_out,
-                    );
-                    slot.ended = *te || *tr;
-                    if slot.ended && mode == AutoresetMode::SameStep {
-                        slot.env.observe(fo);
-                        slot.env.info(fi);
-                        *hf = true;
-                        slot.env.reset(None)?;
-                        slot.elapsed = 0;
-                        slot.ended = false;
-                    }
-                    slot.env.observe(o);
-                    slot.env.info(inf);
-                    Ok(())
-                })
-        })
+                .iter_mut()
+                .zip(actions.chunks(ad))
+                .zip(out.obs.chunks_mut(od))
+                .zip(out.info.chunks_mut(id))
+                .zip(out.final_obs.chunks_mut(od))
+                .zip(out.final_info.chunks_mut(id))
+                .zip(out.rewards.iter_mut())
+                .zip(out.terminated.iter_mut())
+                .zip(out.truncated.iter_mut())
+                .zip(out.has_final.iter_mut())
+                .try_for_each(step)
+        } else {
+            self.pool.install(|| {
+                self.slots
+                    .par_iter_mut()
+                    .zip(actions.par_chunks(ad))
+                    .zip(out.obs.par_chunks_mut(od))
+                    .zip(out.info.par_chunks_mut(id))
+                    .zip(out.final_obs.par_chunks_mut(od))
+                    .zip(out.final_info.par_chunks_mut(id))
+                    .zip(out.rewards.par_iter_mut())
+                    .zip(out.terminated.par_iter_mut())
+                    .zip(out.truncated.par_iter_mut())
+                    .zip(out.has_final.par_iter_mut())
+                    .try_for_each(step)
+            })
+        }
     }
 }
 
