@@ -8,5 +8,6 @@ pub mod mocap;
 pub mod model;
 pub mod render;
 pub mod rng;
+pub mod sensors;
 pub mod sim;
 pub mod vector;

@@ -23,6 +23,7 @@
 mod actuation;
 mod contact_fix;
 mod contact_readout;
+mod humanoid;
 mod multibody;
 mod push;
 mod world;
@@ -30,6 +31,7 @@ mod world;
 pub use actuation::{apply_joint_torque, apply_torque_pair, ActuatedAxis, Actuators};
 pub use contact_fix::CylinderContactDispatcher;
 pub use contact_readout::{contact_wrench, contact_wrench_between, ContactWrench};
+pub use humanoid::{se3_to_pose, Humanoid, HumanoidConfig, RapierJoint};
 pub use multibody::{BuiltMultibody, ColliderSpec, JointSpec, LinkSpec, MultibodySpec};
 pub use push::Push;
 pub use world::{

@@ -1,0 +1,553 @@
+//! `geta/CylinderBalance-v0`: the full-body humanoid (25 torque-controlled joints, flat or geta
+//! feet) standing on a cylinder that rolls freely on the floor, pushed at the hip (issue 4).
+//!
+//! # World
+//! Rapier ([`crate::sim::rapier`]): a half-space floor, the cylinder (axis along y, so it rolls in x,
+//! the sagittal direction; solid, radius `cylinder_radius`, mass `cylinder_mass`, 1 m long) with the
+//! cylinder contact fix, and the humanoid as a reduced-coordinate multibody
+//! ([`crate::sim::rapier::Humanoid`]: spherical waist, shoulders, hips and ankles, self-collision
+//! off, no joint damping in torque control). It starts at rest on top of the cylinder, facing +x,
+//! feet side by side along the cylinder axis, in the statically balanced crouch of
+//! [`pose::standing_pose`].
+//!
+//! # Time step
+//! One 2 ms physics step with 1 solver substep per env step (500 Hz control; `frame_skip` physics
+//! steps per env step to change it). Measured (tests `cylinder_balance_measurements`, release
+//! build on the project machine, see the report in the PR): the 11-link, 31-DOF humanoid costs
+//! about 50-60 us per 2 ms step with 1 substep, 2x with 2; with 1 substep a PD posture hold
+//! stands 20 s on the floor and, with geta feet, on a blocked cylinder, and the cylinder-alone
+//! energy and rolling tests pass in this world. Without control the robot falls, as it must.
+//!
+//! # Controller-side model
+//! [`CylinderBalance::robot`] is the robot the controller should model (the shipped URDF, unscaled
+//! masses), [`CylinderBalance::cylinder_radius`] and [`CylinderBalance::feet`] the rest of its
+//! world; the observation layout is [`OBS_SENSORS`] (+ [`OBS_PRIVILEGED`]).
+
+mod config;
+pub mod pose;
+mod scene;
+
+pub use config::{Control, CylinderBalanceConfig, Observe, PushDirection, PHYSICS_DT, SUBSTEPS};
+
+#[cfg(test)]
+mod tests;
+
+use nalgebra::Point3;
+use rapier3d_f64::prelude::*;
+
+use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, StepOutcome};
+use crate::model::humanoid::{humanoid, Feet};
+use crate::model::Robot;
+use crate::render::{Scene, View};
+use crate::rng::Rng;
+use crate::sensors::{SensorNoise, SensorReadings, Sensors};
+use crate::sim::rapier::{
+    contact_wrench_between, CylinderConfig, Humanoid, HumanoidConfig, Push, World, WorldConfig,
+};
+
+/// Entries of the default observation (`observe="sensors"`).
+pub const OBS_SENSORS: usize = 72;
+/// Entries `observe="privileged"` appends.
+pub const OBS_PRIVILEGED: usize = 19;
+
+/// PD servo gains of `control="position"`, per unit of the joint's effort limit: kp = 5 x effort
+/// (N m/rad), kd = kp / 20 (N m s/rad).
+pub const KP_PER_EFFORT: f64 = 5.0;
+pub const KD_PER_KP: f64 = 0.05;
+
+/// Beyond these the simulation has left physics (m, m/s, rad/s): truncate with `diverged`.
+const DIVERGED_POSITION: f64 = 100.0;
+const DIVERGED_SPEED: f64 = 50.0;
+const DIVERGED_RATE: f64 = 200.0;
+
+pub const INFO_KEYS: [&str; 16] = [
+    "reward_alive",
+    "reward_upright",
+    "reward_feet",
+    "reward_rest",
+    "reward_effort",
+    "push_force",
+    "pelvis_height",
+    "tilt",
+    "cylinder_x",
+    "cylinder_speed",
+    "left_contact",
+    "right_contact",
+    "normal_force",
+    "limit_violation",
+    "time",
+    "diverged",
+];
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Terms {
+    alive: f64,
+    upright: f64,
+    feet: f64,
+    rest: f64,
+    effort: f64,
+}
+
+impl Terms {
+    fn total(&self) -> f64 {
+        self.alive + self.upright + self.feet + self.rest + self.effort
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ending {
+    Running,
+    Terminated,
+    Diverged,
+}
+
+pub struct CylinderBalance {
+    config: CylinderBalanceConfig,
+    spec: EnvSpec,
+    /// The controller-side model (unscaled); the simulated one is built from it with mass_scale.
+    robot: Robot,
+    world: World,
+    humanoid: Humanoid,
+    sensors: Sensors,
+    readings: SensorReadings,
+    feet_links: [usize; 2],
+    q0: Vec<f64>,
+    rng: Rng,
+    time: f64,
+    push_start: f64,
+    push_now: f64,
+    /// Action-to-target map of position control: q* = mid + a * half.
+    mid: Vec<f64>,
+    half: Vec<f64>,
+    kp: Vec<f64>,
+    action: Vec<f64>,
+    tau: Vec<f64>,
+    applied: Vec<f64>,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    contact: [f64; 2],
+    off_time: [f64; 2],
+    terms: Terms,
+    ending: Option<Ending>,
+}
+
+impl CylinderBalance {
+    pub const ID: &'static str = "geta/CylinderBalance-v0";
+
+    pub fn from_kwargs(kwargs: &[(String, crate::env::ConfigValue)]) -> Result<Self, EnvError> {
+        Self::new(CylinderBalanceConfig::from_kwargs(kwargs)?)
+    }
+
+    pub fn new(config: CylinderBalanceConfig) -> Result<Self, EnvError> {
+        config.validate()?;
+        let robot = humanoid(config.feet);
+        let q0 = pose::standing_pose(&robot, config.feet, config.cylinder_radius)?;
+        let feet_links = [
+            robot
+                .link_index("l_foot")
+                .map_err(|e| EnvError::config("robot", e.to_string()))?,
+            robot
+                .link_index("r_foot")
+                .map_err(|e| EnvError::config("robot", e.to_string()))?,
+        ];
+        let (world, humanoid) = Self::build_world(&config, &robot, &q0)?;
+        let n = robot.joints.len();
+        let noise = SensorNoise::typical().scaled(config.sensor_noise);
+        let sensors = Sensors::new(feet_links, n, &noise, 9.81)?;
+        let obs_dim = match config.observe {
+            Observe::Sensors => OBS_SENSORS,
+            Observe::Privileged => OBS_SENSORS + OBS_PRIVILEGED,
+        };
+        let (mid, half) = robot
+            .joints
+            .iter()
+            .map(|j| {
+                let (lo, hi) = (j.limits.lower, j.limits.upper);
+                if lo.is_finite() && hi.is_finite() {
+                    (0.5 * (lo + hi), 0.5 * (hi - lo))
+                } else {
+                    (0.0, std::f64::consts::PI)
+                }
+            })
+            .unzip();
+        let kp = humanoid
+            .torque_limits()
+            .iter()
+            .map(|l| KP_PER_EFFORT * l / config.torque_limit_scale)
+            .collect();
+        let spec = EnvSpec {
+            id: Self::ID,
+            obs_low: vec![f32::NEG_INFINITY; obs_dim],
+            obs_high: vec![f32::INFINITY; obs_dim],
+            action_dim: n,
+            dt: PHYSICS_DT * config.frame_skip as f64,
+            info_keys: INFO_KEYS.to_vec(),
+            view: View::ThreeQuarter,
+            camera_distance: 4.0,
+        };
+        let nq = robot.nq;
+        let nv = robot.nv;
+        Ok(CylinderBalance {
+            readings: SensorReadings::new(n),
+            config,
+            spec,
+            world,
+            humanoid,
+            sensors,
+            feet_links,
+            q0,
+            rng: Rng::new(0),
+            time: 0.0,
+            push_start: f64::INFINITY,
+            push_now: 0.0,
+            mid,
+            half,
+            kp,
+            action: vec![0.0; n],
+            tau: vec![0.0; n],
+            applied: vec![0.0; n],
+            q: vec![0.0; nq],
+            v: vec![0.0; nv],
+            contact: [0.0; 2],
+            off_time: [0.0; 2],
+            terms: Terms::default(),
+            ending: None,
+            robot,
+        })
+    }
+
+    fn build_world(
+        config: &CylinderBalanceConfig,
+        robot: &Robot,
+        q: &[f64],
+    ) -> Result<(World, Humanoid), EnvError> {
+        let mut world = World::new(&WorldConfig {
+            dt: PHYSICS_DT,
+            substeps: config.substeps,
+            cylinder: Some(CylinderConfig {
+                radius: config.cylinder_radius,
+                mass: config.cylinder_mass,
+                friction: config.friction,
+                ..CylinderConfig::default()
+            }),
+            ..WorldConfig::default()
+        })?;
+        let humanoid = Humanoid::build(
+            &mut world,
+            robot,
+            &HumanoidConfig {
+                mass_scale: config.mass_scale,
+                friction: config.friction,
+                joint_damping: 0.0,
+                torque_limit_scale: config.torque_limit_scale,
+            },
+            q,
+        )?;
+        if config.control == Control::Position {
+            // The servos' D term is rapier's implicit joint damping: stable at any gain, and on the
+            // true joint velocity (the P term uses the encoder angles).
+            let kd: Vec<f64> = humanoid
+                .torque_limits()
+                .iter()
+                .map(|l| KD_PER_KP * KP_PER_EFFORT * l / config.torque_limit_scale)
+                .collect();
+            humanoid.set_joint_damping(&mut world, &kd)?;
+        }
+        Ok((world, humanoid))
+    }
+
+    pub fn config(&self) -> &CylinderBalanceConfig {
+        &self.config
+    }
+
+    /// The robot a controller should model: the shipped humanoid with the env's feet and
+    /// unscaled masses (the simulator applies `mass_scale` to its own copy only).
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    pub fn cylinder_radius(&self) -> f64 {
+        self.config.cylinder_radius
+    }
+
+    pub fn feet(&self) -> Feet {
+        self.config.feet
+    }
+
+    /// The rapier world and the humanoid in it (read-only, for analysis and tests).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn humanoid(&self) -> &Humanoid {
+        &self.humanoid
+    }
+
+    /// The true state of the simulated robot in the robot's `q`/`v` layout.
+    pub fn robot_state(&self) -> (&[f64], &[f64]) {
+        (&self.q, &self.v)
+    }
+
+    /// The latest sensor sample.
+    pub fn readings(&self) -> &SensorReadings {
+        &self.readings
+    }
+
+    /// The initial configuration (before reset noise).
+    pub fn initial_configuration(&self) -> &[f64] {
+        &self.q0
+    }
+
+    /// Time at which this episode's push starts (s).
+    pub fn push_start(&self) -> f64 {
+        self.push_start
+    }
+
+    /// The joint torques applied in the last physics step (N m, after clipping).
+    pub fn applied_torques(&self) -> &[f64] {
+        &self.applied
+    }
+
+    fn cylinder(&self) -> &RigidBody {
+        let c = self
+            .world
+            .cylinder()
+            .expect("the env's world has a cylinder");
+        &self.world.physics.bodies[c.body]
+    }
+
+    fn pelvis_tilt(&self) -> f64 {
+        let r = self.world.physics.bodies[self.humanoid.root_body()].rotation();
+        (*r * Vector::Z).z.clamp(-1.0, 1.0).acos()
+    }
+
+    /// Position-control torques from the encoder angles.
+    fn servo_torques(&mut self) {
+        let qj = &self.readings.joint_angles;
+        for j in 0..self.tau.len() {
+            let target = self.mid[j] + self.action[j] * self.half[j];
+            self.tau[j] = self.kp[j] * (target - qj[j]);
+        }
+    }
+
+    fn diverged(&self) -> bool {
+        if !self.q.iter().chain(&self.v).all(|x| x.is_finite()) {
+            return true;
+        }
+        let c = self.cylinder();
+        !c.translation().is_finite()
+            || self.q[..3].iter().any(|x| x.abs() > DIVERGED_POSITION)
+            || self.v[..3].iter().any(|x| x.abs() > DIVERGED_SPEED)
+            || self.v[3..].iter().any(|x| x.abs() > DIVERGED_RATE)
+            || c.linvel().length() > DIVERGED_SPEED
+    }
+
+    fn sense(&mut self) {
+        self.humanoid.state(&self.world, &mut self.q, &mut self.v);
+        self.sensors.read(
+            &self.world,
+            &self.humanoid,
+            &mut self.rng,
+            &mut self.readings,
+        );
+        let c = self.world.cylinder().expect("cylinder").body;
+        for (side, &link) in self.feet_links.iter().enumerate() {
+            let (body, _) = self.humanoid.link_body(link);
+            let w =
+                contact_wrench_between(&self.world.physics, body, c, Vector::ZERO, self.world.dt());
+            self.contact[side] = w.normal_force;
+        }
+    }
+}
+
+impl Env for CylinderBalance {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Result<(), EnvError> {
+        if let Some(s) = seed {
+            self.rng = Rng::new(s);
+        }
+        let mut q = self.q0.clone();
+        let s = self.config.reset_noise_scale;
+        if s > 0.0 {
+            for x in &mut q[crate::model::BASE_NQ..] {
+                *x += self.rng.uniform_in(-s, s);
+            }
+        }
+        let (world, humanoid) = Self::build_world(&self.config, &self.robot, &q)?;
+        self.world = world;
+        self.humanoid = humanoid;
+        self.time = 0.0;
+        self.push_start = self.config.push.draw_start(&mut self.rng);
+        self.push_now = 0.0;
+        let p = self.config.push;
+        if p.force != 0.0 && p.duration > 0.0 {
+            let (ux, uy) = self.config.push_direction.unit();
+            let com = self.robot.bodies[0].inertia.com;
+            self.world.add_push(Push {
+                body: self.humanoid.root_body(),
+                local_point: Vector::new(com.x, com.y, com.z),
+                force: Vector::new(ux, uy, 0.0) * p.force,
+                start: self.push_start,
+                duration: p.duration,
+            })?;
+        }
+        self.sensors.reset(&mut self.rng);
+        self.action.fill(0.0);
+        self.applied.fill(0.0);
+        self.off_time = [0.0; 2];
+        self.terms = Terms::default();
+        self.sense();
+        self.ending = Some(Ending::Running);
+        Ok(())
+    }
+
+    fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
+        match self.ending {
+            None => {
+                return Err(EnvError::NeedsReset {
+                    reason: "step() called before reset()",
+                })
+            }
+            Some(Ending::Terminated) | Some(Ending::Diverged) => {
+                return Err(EnvError::NeedsReset {
+                    reason: "the episode has ended",
+                })
+            }
+            Some(Ending::Running) => {}
+        }
+        validate_action(action, &mut self.action)?;
+        let limits = self.humanoid.torque_limits();
+        if self.config.control == Control::Torque {
+            for ((t, a), l) in self.tau.iter_mut().zip(&self.action).zip(limits) {
+                *t = a * l;
+            }
+        }
+        for _ in 0..self.config.frame_skip {
+            if self.config.control == Control::Position {
+                self.servo_torques();
+            }
+            self.humanoid
+                .apply_torques(&mut self.world, &self.tau, &mut self.applied)?;
+            self.world.step();
+            self.time += PHYSICS_DT;
+            self.sense();
+            if self.diverged() {
+                break;
+            }
+            let dt = PHYSICS_DT;
+            for side in 0..2 {
+                self.off_time[side] = if self.contact[side] > 0.0 {
+                    0.0
+                } else {
+                    self.off_time[side] + dt
+                };
+            }
+        }
+        let p = self.config.push;
+        self.push_now = if self.time + 1e-9 >= self.push_start
+            && self.time + 1e-9 < self.push_start + p.duration
+        {
+            p.force
+        } else {
+            0.0
+        };
+        if self.diverged() {
+            self.ending = Some(Ending::Diverged);
+            self.terms = Terms::default();
+            return Ok(StepOutcome {
+                reward: 0.0,
+                terminated: false,
+                truncated: true,
+            });
+        }
+        let tilt = self.pelvis_tilt();
+        let c = self.cylinder();
+        let (cx, spin) = (c.translation().x, c.angvel().y);
+        let fallen =
+            tilt > self.config.fall_angle || self.q[2] < self.q0[2] - self.config.fall_height;
+        let foot_off = self.off_time.iter().any(|&t| t > self.config.foot_off_time);
+        let travelled = cx.abs() > self.config.max_cylinder_travel;
+        let terminated = fallen || foot_off || travelled;
+        let w = &self.config.rewards;
+        let off = self.contact.iter().filter(|&&f| f <= 0.0).count() as f64;
+        self.terms = Terms {
+            alive: w.healthy_reward,
+            upright: -w.upright_weight * tilt * tilt,
+            feet: -self.config.feet_weight * 0.5 * off,
+            rest: -w.rest_weight * spin * spin,
+            effort: -w.effort_weight * self.action.iter().map(|a| a * a).sum::<f64>(),
+        };
+        if terminated {
+            self.ending = Some(Ending::Terminated);
+        }
+        Ok(StepOutcome {
+            reward: self.terms.total(),
+            terminated,
+            truncated: false,
+        })
+    }
+
+    fn observe(&self, out: &mut [f32]) {
+        self.readings.write(&mut out[..OBS_SENSORS]);
+        if self.config.observe == Observe::Privileged {
+            let root = &self.world.physics.bodies[self.humanoid.root_body()];
+            let (v, _) =
+                self.humanoid
+                    .point_velocity(&self.world, self.humanoid.root_body(), Vector::ZERO);
+            let c = self.cylinder();
+            let r = c.rotation();
+            let values = root
+                .translation()
+                .to_array()
+                .into_iter()
+                .chain(v.to_array())
+                .chain(c.translation().to_array())
+                .chain([r.x, r.y, r.z, r.w])
+                .chain(c.linvel().to_array())
+                .chain(c.angvel().to_array());
+            for (o, x) in out[OBS_SENSORS..].iter_mut().zip(values) {
+                *o = x as f32;
+            }
+        }
+    }
+
+    fn info(&self, out: &mut [f64]) {
+        let c = self.cylinder();
+        let diverged = self.ending == Some(Ending::Diverged);
+        let values = [
+            self.terms.alive,
+            self.terms.upright,
+            self.terms.feet,
+            self.terms.rest,
+            self.terms.effort,
+            self.push_now,
+            self.q[2],
+            self.pelvis_tilt(),
+            c.translation().x,
+            c.angvel().y,
+            f64::from(u8::from(self.contact[0] > 0.0)),
+            f64::from(u8::from(self.contact[1] > 0.0)),
+            self.contact[0] + self.contact[1],
+            self.humanoid
+                .limit_violation(&self.q[crate::model::BASE_NQ..]),
+            self.time,
+            f64::from(u8::from(diverged)),
+        ];
+        out.copy_from_slice(&values);
+    }
+
+    fn draw(&self, scene: &mut Scene) -> Point3<f64> {
+        let (ux, uy) = self.config.push_direction.unit();
+        scene::draw(
+            scene,
+            &self.world,
+            &self.humanoid,
+            self.feet_links.map(|l| self.humanoid.link_body(l).0),
+            self.push_now,
+            Vector::new(ux, uy, 0.0),
+        )
+    }
+}

@@ -1,0 +1,829 @@
+//! A [`Robot`] (the shipped humanoid, flat or geta feet) as a rapier reduced-coordinate multibody,
+//! and the map between rapier's joint coordinates and the robot's `q`/`v` layout (see
+//! [`crate::model`]).
+//!
+//! # Modelling choices
+//! - **Spherical joints.** Three revolute joints whose axes are mutually orthogonal and meet at a
+//!   point (identity origins between them, the two intermediate links massive only at the pivot,
+//!   without collisions and with one child each) become one rapier spherical joint: the humanoid's
+//!   waist, shoulders, hips and ankles (7 spherical + 4 revolute joints, 11 rapier links instead of
+//!   25, see `shared/notes/rapier.md` for why). The intermediate links' mass is merged into the
+//!   child link. Their centres of mass sit at the pivot, so the translational dynamics are exact;
+//!   the difference is their rotational inertia (isotropic, 2e-5 to 8e-5 kg m² in the shipped
+//!   URDF) turning with the child instead of with the intermediate link, under 1e-3 of any child's
+//!   inertia about its joint. The joint's three URDF angles are the Euler angles of its relative
+//!   rotation in the URDF's axis order, `R = R(a1, q1) R(a2, q2) R(a3, q3)`; their rates solve the
+//!   3x3 system `ω_rel = A q̇`, `A = [a1, R(a1,q1) a2, R(a1,q1) R(a2,q2) a3]`, singular at
+//!   `cos q2 = 0` (gimbal lock of the middle axis, outside the hip, ankle and waist ranges).
+//! - **Torques** are torque pairs (see [`super::actuation`]). For a revolute joint `τ a`; for a
+//!   spherical joint the torque vector `T` whose generalized forces on the three Euler angles are the
+//!   three joint torques, `Aᵀ T = τ`, i.e. `T = A⁻ᵀ τ`. (`Σ τ_j a_j` is that only while the axes
+//!   are orthogonal, `q2 = 0`; away from it, it gives the Euler angles the forces `Aᵀ A τ`.) Each
+//!   joint torque is clipped to its URDF effort limit times [`HumanoidConfig::torque_limit_scale`].
+//! - **Joint limits**: enforced by rapier on the revolute joints (knees, elbows); not on the
+//!   spherical ones (rapier limits a spherical joint's rotation-vector coordinates, not our Euler
+//!   angles): [`Humanoid::limit_violation`] reports how far the angles are outside their ranges.
+//! - **Self-collision** is off (the multibody's self-contacts are disabled); each link keeps the
+//!   URDF's collision primitives (box, sphere, capsule, cylinder) for contacts with the world.
+//! - **Damping**: rapier's default 0.1 per DOF is zeroed; [`HumanoidConfig::joint_damping`] sets an
+//!   optional viscous joint damping (N m s/rad, implicit in rapier's solver) on every joint DOF.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+use super::multibody::{BuiltMultibody, ColliderSpec, JointSpec, LinkSpec, MultibodySpec};
+use super::world::World;
+use crate::env::{require_non_negative, require_positive, EnvError};
+use crate::model::spatial::{Inertia, Se3};
+use crate::model::{BodyJoint, JointKind, Robot, Shape, BASE_NQ, BASE_NV};
+
+/// Options of the simulated humanoid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HumanoidConfig {
+    /// Factor on every link's mass and inertia (model error of the simulated robot only).
+    pub mass_scale: f64,
+    /// Coulomb friction of the robot's colliders.
+    pub friction: f64,
+    /// Viscous damping on every joint DOF (N m s/rad); 0 for none.
+    pub joint_damping: f64,
+    /// Factor on the URDF effort limits the torques are clipped to.
+    pub torque_limit_scale: f64,
+}
+
+impl Default for HumanoidConfig {
+    fn default() -> Self {
+        Self {
+            mass_scale: 1.0,
+            friction: 1.0,
+            joint_damping: 0.0,
+            torque_limit_scale: 1.0,
+        }
+    }
+}
+
+impl HumanoidConfig {
+    pub fn validate(&self) -> Result<(), EnvError> {
+        require_positive("mass_scale", self.mass_scale)?;
+        require_non_negative("friction", self.friction)?;
+        require_non_negative("joint_damping", self.joint_damping)?;
+        require_positive("torque_limit_scale", self.torque_limit_scale)
+    }
+}
+
+/// How one rapier joint drives the robot's joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RapierJoint {
+    /// Robot joint `joint` about the unit `axis` of the joint frame.
+    Revolute { joint: usize, axis: Vector3<f64> },
+    /// Robot joints `joints` (in chain order) about the orthonormal `axes` of the joint frame.
+    Spherical {
+        joints: [usize; 3],
+        axes: [Vector3<f64>; 3],
+    },
+}
+
+/// One non-root rapier link and the joint to its parent link.
+#[derive(Clone, Copy, Debug)]
+struct Group {
+    /// Index into the built links, and of the parent link.
+    link: usize,
+    parent: usize,
+    joint: RapierJoint,
+    /// Offset of this joint's DOFs in the multibody's generalized velocity.
+    dof: usize,
+    /// Orientation of the URDF joint frame in the parent link's frame (the frame of the axes).
+    joint_frame: Rotation,
+}
+
+/// The humanoid in a [`World`]: handles, the joint map and the actuation.
+#[derive(Clone, Debug)]
+pub struct Humanoid {
+    pub built: BuiltMultibody,
+    groups: Vec<Group>,
+    /// For each robot joint: (group, index within the group).
+    joint_group: Vec<(usize, usize)>,
+    /// For each robot link: (built link, pose of the link frame in the built link's frame).
+    link_frames: Vec<(usize, Pose)>,
+    merged: Vec<bool>,
+    limits: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Scaled total mass of the simulated robot (kg).
+    mass: f64,
+}
+
+fn vec_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn mat_glam(m: &Matrix3<f64>) -> Matrix {
+    Matrix::from_cols(
+        vec_glam(&m.column(0).into_owned()),
+        vec_glam(&m.column(1).into_owned()),
+        vec_glam(&m.column(2).into_owned()),
+    )
+}
+
+fn rot_na(r: Rotation) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_normalize(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z))
+}
+
+fn rot_glam(q: &UnitQuaternion<f64>) -> Rotation {
+    Rotation::from_xyzw(q.i, q.j, q.k, q.w)
+}
+
+/// A rigid transform of the model as a rapier pose.
+pub fn se3_to_pose(m: &Se3) -> Pose {
+    let q = UnitQuaternion::from_matrix(&m.rotation);
+    Pose::from_parts(vec_glam(&m.translation), rot_glam(&q))
+}
+
+fn is_identity(m: &Se3) -> bool {
+    m.translation.norm() < 1e-12 && (m.rotation - Matrix3::identity()).norm() < 1e-12
+}
+
+/// `R(a1, q1) R(a2, q2) R(a3, q3)` for orthonormal axes.
+fn euler_rotation(axes: &[Vector3<f64>; 3], q: &[f64; 3]) -> UnitQuaternion<f64> {
+    let r =
+        |k: usize| UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axes[k]), q[k]);
+    r(0) * r(1) * r(2)
+}
+
+/// The Euler angles of `r` about the orthonormal `axes`: `r = R(a1,q1) R(a2,q2) R(a3,q3)`.
+fn euler_angles(axes: &[Vector3<f64>; 3], r: &UnitQuaternion<f64>) -> [f64; 3] {
+    // In the basis B = [a1, a2, s a3] (a rotation, s = ±1) the product is Rx(q1) Ry(q2) Rz(s q3).
+    let s = axes[0].cross(&axes[1]).dot(&axes[2]).signum();
+    let b = Matrix3::from_columns(&[axes[0], axes[1], axes[2] * s]);
+    let m = b.transpose() * r.to_rotation_matrix().matrix() * b;
+    let q1 = (-m[(1, 2)]).atan2(m[(2, 2)]);
+    let q2 = m[(0, 2)].clamp(-1.0, 1.0).asin();
+    let q3 = (-m[(0, 1)]).atan2(m[(0, 0)]);
+    [q1, q2, s * q3]
+}
+
+/// The columns of `A`: the joint frame axes of the three rotations at angles `q`.
+fn euler_axes(axes: &[Vector3<f64>; 3], q: &[f64; 3]) -> Matrix3<f64> {
+    let r1 = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axes[0]), q[0]);
+    let r2 = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axes[1]), q[1]);
+    Matrix3::from_columns(&[axes[0], r1 * axes[1], r1 * (r2 * axes[2])])
+}
+
+/// The robot body indices `[b, c, d]` of a spherical triple starting at body `b`, if it is one.
+fn spherical_triple(robot: &Robot, children: &[Vec<usize>], b: usize) -> Option<[usize; 3]> {
+    let revolute_axis = |i: usize| match robot.bodies[i].joint {
+        BodyJoint::Revolute { axis } => Some(axis),
+        _ => None,
+    };
+    let plain_middle = |i: usize| {
+        let link = &robot.links[robot.bodies[i].link];
+        children[i].len() == 1
+            && link.collisions.is_empty()
+            && robot.links.iter().filter(|l| l.body == i).count() == 1
+            && link.inertia.is_none_or(|m| m.com.norm() < 1e-9)
+    };
+    let a1 = revolute_axis(b)?;
+    if !plain_middle(b) {
+        return None;
+    }
+    let c = children[b][0];
+    let a2 = revolute_axis(c)?;
+    if !plain_middle(c) || !is_identity(&robot.bodies[c].joint_placement) {
+        return None;
+    }
+    let d = children[c][0];
+    let a3 = revolute_axis(d)?;
+    if !is_identity(&robot.bodies[d].joint_placement) {
+        return None;
+    }
+    let orthogonal =
+        a1.dot(&a2).abs() < 1e-9 && a2.dot(&a3).abs() < 1e-9 && a1.dot(&a3).abs() < 1e-9;
+    orthogonal.then_some([b, c, d])
+}
+
+fn collider_shape(shape: &Shape) -> (SharedShape, Pose) {
+    match *shape {
+        Shape::Box { size } => (
+            SharedShape::cuboid(0.5 * size.x, 0.5 * size.y, 0.5 * size.z),
+            Pose::IDENTITY,
+        ),
+        Shape::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
+        Shape::Capsule { radius, length } => {
+            (SharedShape::capsule_z(0.5 * length, radius), Pose::IDENTITY)
+        }
+        // Parry's cylinder runs along its local y; the URDF's along z.
+        Shape::Cylinder { radius, length } => (
+            SharedShape::cylinder(0.5 * length, radius),
+            Pose::from_rotation(Rotation::from_rotation_arc(Vector::Y, Vector::Z)),
+        ),
+    }
+}
+
+impl Humanoid {
+    /// Builds `robot` into `world` at configuration `q` (the robot's layout, `robot.nq` values), at
+    /// rest.
+    pub fn build(
+        world: &mut World,
+        robot: &Robot,
+        config: &HumanoidConfig,
+        q: &[f64],
+    ) -> Result<Humanoid, EnvError> {
+        config.validate()?;
+        if q.len() != robot.nq || q.iter().any(|v| !v.is_finite()) {
+            return Err(EnvError::config(
+                "q",
+                format!(
+                    "must be {} finite numbers (robot.nq), got {}",
+                    robot.nq,
+                    q.len()
+                ),
+            ));
+        }
+        let nb = robot.bodies.len();
+        let mut children = vec![Vec::new(); nb];
+        for (i, b) in robot.bodies.iter().enumerate().skip(1) {
+            children[b.parent.unwrap_or(0)].push(i);
+        }
+        // Robot body -> built link whose frame is that body's frame (None for merged middles).
+        let mut built_of_body: Vec<Option<usize>> = vec![None; nb];
+        // Robot body -> (built link, pose of the body frame in it), middles included.
+        let mut host: Vec<(usize, Se3)> = vec![(0, Se3::identity()); nb];
+        let mut inertias: Vec<Inertia> = vec![robot.bodies[0].inertia];
+        let mut specs: Vec<(Option<usize>, JointSpec, Se3, String)> = vec![(
+            None,
+            JointSpec::Fixed,
+            Se3::identity(),
+            robot.links[robot.bodies[0].link].name.clone(),
+        )];
+        let mut kinds: Vec<Option<RapierJoint>> = vec![None];
+        built_of_body[0] = Some(0);
+        let mut consumed = vec![false; nb];
+        let mut middle = vec![false; nb];
+        for b in 1..nb {
+            if consumed[b] {
+                continue;
+            }
+            let body = &robot.bodies[b];
+            let p = body.parent.unwrap_or(0);
+            let parent_link = built_of_body[p].ok_or_else(|| {
+                EnvError::config(
+                    "robot",
+                    format!("body {} hangs off a merged link", body.name),
+                )
+            })?;
+            let link = specs.len();
+            let name = robot.links[body.link].name.clone();
+            if let Some([b1, b2, b3]) = spherical_triple(robot, &children, b) {
+                consumed[b2] = true;
+                consumed[b3] = true;
+                middle[b1] = true;
+                middle[b2] = true;
+                let axis = |i: usize| match robot.bodies[i].joint {
+                    BodyJoint::Revolute { axis } => axis,
+                    _ => unreachable!("checked by spherical_triple"),
+                };
+                // All three frames coincide at the pivot (identity origins), so the middles'
+                // inertias add in the child's frame as they are.
+                let merged = robot.bodies[b3]
+                    .inertia
+                    .add(&robot.bodies[b1].inertia)
+                    .add(&robot.bodies[b2].inertia);
+                inertias.push(merged);
+                specs.push((
+                    Some(parent_link),
+                    JointSpec::Spherical,
+                    body.joint_placement,
+                    robot.links[robot.bodies[b3].link].name.clone(),
+                ));
+                kinds.push(Some(RapierJoint::Spherical {
+                    joints: [b1 - 1, b2 - 1, b3 - 1],
+                    axes: [axis(b1), axis(b2), axis(b3)],
+                }));
+                for i in [b1, b2, b3] {
+                    host[i] = (link, Se3::identity());
+                }
+                built_of_body[b3] = Some(link);
+            } else {
+                let axis = match body.joint {
+                    BodyJoint::Revolute { axis } => axis,
+                    _ => {
+                        return Err(EnvError::config(
+                            "robot",
+                            format!("joint {}: only revolute joints are supported", body.name),
+                        ))
+                    }
+                };
+                inertias.push(body.inertia);
+                specs.push((
+                    Some(parent_link),
+                    JointSpec::Revolute {
+                        axis: vec_glam(&axis),
+                    },
+                    body.joint_placement,
+                    name,
+                ));
+                kinds.push(Some(RapierJoint::Revolute { joint: b - 1, axis }));
+                host[b] = (link, Se3::identity());
+                built_of_body[b] = Some(link);
+            }
+        }
+
+        let s = config.mass_scale;
+        let mut links: Vec<LinkSpec> = specs
+            .iter()
+            .zip(&inertias)
+            .map(|((parent, joint, placement, name), inertia)| LinkSpec {
+                name: name.clone(),
+                parent: *parent,
+                joint: *joint,
+                parent_to_joint: se3_to_pose(placement),
+                mass: inertia.mass * s,
+                com: vec_glam(&inertia.com),
+                inertia: mat_glam(&(inertia.inertia_com * s)),
+                colliders: Vec::new(),
+            })
+            .collect();
+        let mut link_frames = Vec::with_capacity(robot.links.len());
+        for l in &robot.links {
+            let (built, in_host) = host[l.body];
+            let frame = in_host.compose(&l.placement);
+            for c in &l.collisions {
+                let (shape, local) = collider_shape(&c.shape);
+                links[built].colliders.push(ColliderSpec {
+                    shape,
+                    pose: se3_to_pose(&frame.compose(&c.origin)) * local,
+                    friction: config.friction,
+                });
+            }
+            link_frames.push((built, se3_to_pose(&frame)));
+        }
+
+        let root_pose = Pose::from_parts(
+            Vector::new(q[0], q[1], q[2]),
+            Rotation::from_xyzw(q[3], q[4], q[5], q[6]).normalize(),
+        );
+        let spec = MultibodySpec { links };
+        let built = spec.build(world, root_pose, false)?;
+        let root_joint =
+            built.joints[1].ok_or_else(|| EnvError::config("robot", "has no joint"))?;
+        // The first forward kinematics makes the root a free joint (6 DOFs).
+        let ndofs = {
+            let dofs = 6 + kinds
+                .iter()
+                .flatten()
+                .map(|k| match k {
+                    RapierJoint::Revolute { .. } => 1,
+                    RapierJoint::Spherical { .. } => 3,
+                })
+                .sum::<usize>();
+            world.displace_multibody(root_joint, &vec![0.0; dofs])?;
+            dofs
+        };
+        let mut groups = Vec::with_capacity(kinds.len() - 1);
+        let mut dof = 6;
+        for (link, kind) in kinds.iter().enumerate() {
+            let Some(joint) = *kind else { continue };
+            groups.push(Group {
+                link,
+                parent: specs[link].0.unwrap_or(0),
+                joint,
+                dof,
+                joint_frame: se3_to_pose(&specs[link].2).rotation,
+            });
+            dof += match joint {
+                RapierJoint::Revolute { .. } => 1,
+                RapierJoint::Spherical { .. } => 3,
+            };
+        }
+        debug_assert_eq!(dof, ndofs);
+        let mut joint_group = vec![(0, 0); robot.joints.len()];
+        for (g, group) in groups.iter().enumerate() {
+            match group.joint {
+                RapierJoint::Revolute { joint, .. } => joint_group[joint] = (g, 0),
+                RapierJoint::Spherical { joints, .. } => {
+                    for (k, j) in joints.iter().enumerate() {
+                        joint_group[*j] = (g, k);
+                    }
+                }
+            }
+        }
+        let limits = robot
+            .joints
+            .iter()
+            .map(|j| j.limits.effort * config.torque_limit_scale)
+            .collect::<Vec<_>>();
+        if let Some(j) = limits.iter().position(|l| !(l.is_finite() && *l > 0.0)) {
+            return Err(EnvError::config(
+                "robot",
+                format!(
+                    "joint {} needs a finite effort limit > 0",
+                    robot.joints[j].name
+                ),
+            ));
+        }
+        let humanoid = Humanoid {
+            built,
+            groups,
+            joint_group,
+            link_frames,
+            merged: robot.links.iter().map(|l| middle[l.body]).collect(),
+            lower: robot.joints.iter().map(|j| j.limits.lower).collect(),
+            upper: robot.joints.iter().map(|j| j.limits.upper).collect(),
+            limits,
+            mass: robot.total_mass() * s,
+        };
+        humanoid.configure_multibody(world, robot, config)?;
+        humanoid.set_joint_positions(world, &q[BASE_NQ..])?;
+        Ok(humanoid)
+    }
+
+    /// Damping, self-contacts and the revolute joints' limits.
+    fn configure_multibody(
+        &self,
+        world: &mut World,
+        robot: &Robot,
+        config: &HumanoidConfig,
+    ) -> Result<(), EnvError> {
+        let handle =
+            self.built.joints[1].ok_or_else(|| EnvError::config("robot", "has no joint"))?;
+        let (mb, _) = world
+            .physics
+            .multibody_joints
+            .get_mut(handle)
+            .ok_or_else(|| EnvError::config("robot", "multibody missing"))?;
+        mb.set_self_contacts_enabled(false);
+        let damping = mb.damping_mut();
+        damping.fill(config.joint_damping);
+        for k in 0..6 {
+            damping[k] = 0.0;
+        }
+        for g in &self.groups {
+            if let RapierJoint::Revolute { joint, .. } = g.joint {
+                let l = robot.joints[joint].limits;
+                if robot.joints[joint].kind == JointKind::Revolute
+                    && l.lower.is_finite()
+                    && l.upper.is_finite()
+                {
+                    if let Some(link) = mb.link_mut(g.link) {
+                        link.joint
+                            .data
+                            .set_limits(JointAxis::AngX, [l.lower, l.upper]);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets rapier's implicit viscous damping (N m s/rad) per robot joint. A spherical joint's DOFs
+    /// are the relative angular velocity along the joint frame's axes: each takes the damping of
+    /// the robot joint whose axis it is.
+    pub fn set_joint_damping(&self, world: &mut World, kd: &[f64]) -> Result<(), EnvError> {
+        if kd.len() != self.num_joints() || kd.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
+            return Err(EnvError::config(
+                "joint damping",
+                format!("must be {} finite numbers >= 0", self.num_joints()),
+            ));
+        }
+        let (mb, _) = world
+            .physics
+            .multibody_joints
+            .get_mut(self.root_joint())
+            .ok_or_else(|| EnvError::config("robot", "multibody missing"))?;
+        let damping = mb.damping_mut();
+        for g in &self.groups {
+            match g.joint {
+                RapierJoint::Revolute { joint, .. } => damping[g.dof] = kd[joint],
+                RapierJoint::Spherical { joints, axes } => {
+                    for e in 0..3 {
+                        let k = (0..3)
+                            .max_by(|&a, &b| axes[a][e].abs().total_cmp(&axes[b][e].abs()))
+                            .unwrap_or(0);
+                        damping[g.dof + e] = kd[joints[k]];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the joint angles (robot joint order) of a humanoid at rest with all-zero rapier joint
+    /// coordinates, i.e. right after [`Humanoid::build`]'s multibody build.
+    fn set_joint_positions(&self, world: &mut World, q: &[f64]) -> Result<(), EnvError> {
+        let handle = self.root_joint();
+        let mut disp = vec![0.0; self.ndofs()];
+        for g in &self.groups {
+            match g.joint {
+                RapierJoint::Revolute { joint, .. } => disp[g.dof] = q[joint],
+                RapierJoint::Spherical { joints, axes } => {
+                    let r = euler_rotation(&axes, &[q[joints[0]], q[joints[1]], q[joints[2]]]);
+                    // A spherical joint's rotation starts at the identity and moves by exp(disp).
+                    let w = r.scaled_axis();
+                    disp[g.dof..g.dof + 3].copy_from_slice(w.as_slice());
+                }
+            }
+        }
+        world.displace_multibody(handle, &disp)
+    }
+
+    fn root_joint(&self) -> MultibodyJointHandle {
+        self.built.joints[1].expect("a humanoid has joints")
+    }
+
+    /// Number of rapier DOFs (6 for the free root plus 1 or 3 per joint).
+    pub fn ndofs(&self) -> usize {
+        self.groups.last().map_or(6, |g| {
+            g.dof
+                + match g.joint {
+                    RapierJoint::Revolute { .. } => 1,
+                    RapierJoint::Spherical { .. } => 3,
+                }
+        })
+    }
+
+    /// The rapier joints, one per non-root link.
+    pub fn rapier_joints(&self) -> impl Iterator<Item = &RapierJoint> {
+        self.groups.iter().map(|g| &g.joint)
+    }
+
+    pub fn num_joints(&self) -> usize {
+        self.joint_group.len()
+    }
+
+    /// Effort limits the torques are clipped to (URDF effort x torque_limit_scale).
+    pub fn torque_limits(&self) -> &[f64] {
+        &self.limits
+    }
+
+    /// The simulated robot's total mass (kg), mass_scale included.
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    pub fn root_body(&self) -> RigidBodyHandle {
+        self.built.bodies[0]
+    }
+
+    /// The rapier body carrying robot link `link`, and the link frame's pose in that body's frame.
+    pub fn link_body(&self, link: usize) -> (RigidBodyHandle, Pose) {
+        let (b, pose) = self.link_frames[link];
+        (self.built.bodies[b], pose)
+    }
+
+    /// Whether robot link `link` is a middle link of a spherical joint, merged into its child (its
+    /// frame is not simulated: [`Humanoid::link_pose`] gives the child's).
+    pub fn is_merged_link(&self, link: usize) -> bool {
+        self.merged[link]
+    }
+
+    /// World pose of robot link `link`.
+    pub fn link_pose(&self, world: &World, link: usize) -> Pose {
+        let (b, local) = self.link_body(link);
+        world.physics.bodies[b].position() * local
+    }
+
+    fn multibody<'w>(&self, world: &'w World) -> &'w Multibody {
+        let (mb, _) = world
+            .physics
+            .multibody_joints
+            .get(self.root_joint())
+            .expect("the humanoid's multibody is in its world");
+        mb
+    }
+
+    /// World (linear velocity of the centre of mass, angular velocity) of built link `link`, from the
+    /// generalized velocities (a link body's own velocity lags a step in rapier 0.36.1).
+    fn link_twist(mb: &Multibody, link: usize) -> (Vector, Vector) {
+        let j = mb.body_jacobian(link);
+        let v = mb.generalized_velocity();
+        let mut out = [0.0; 6];
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = (0..v.len()).map(|c| j[(r, c)] * v[c]).sum();
+        }
+        (
+            Vector::new(out[0], out[1], out[2]),
+            Vector::new(out[3], out[4], out[5]),
+        )
+    }
+
+    /// World velocity of the point `local` (body frame) of `body` (a humanoid body), and the body's
+    /// angular velocity.
+    pub fn point_velocity(
+        &self,
+        world: &World,
+        body: RigidBodyHandle,
+        local: Vector,
+    ) -> (Vector, Vector) {
+        let mb = self.multibody(world);
+        let link = self
+            .built
+            .bodies
+            .iter()
+            .position(|&b| b == body)
+            .expect("a body of this humanoid");
+        let (v_com, w) = Self::link_twist(mb, link);
+        let rb = &world.physics.bodies[body];
+        let p = rb.position().transform_point(local);
+        (v_com + w.cross(p - rb.center_of_mass()), w)
+    }
+
+    /// The joint's relative rotation (URDF joint frame to child; the identity for a revolute
+    /// joint, whose angle is read separately) and the world orientation of the URDF joint frame.
+    fn joint_rotations(&self, world: &World, g: &Group) -> (UnitQuaternion<f64>, Rotation) {
+        let parent = world.physics.bodies[self.built.bodies[g.parent]].rotation();
+        let rel = match g.joint {
+            RapierJoint::Revolute { .. } => UnitQuaternion::identity(),
+            RapierJoint::Spherical { .. } => {
+                let mb = self.multibody(world);
+                // Rapier's spherical joint frames are the URDF joint frame and the child frame.
+                rot_na(
+                    mb.link(g.link)
+                        .expect("link of the humanoid")
+                        .joint
+                        .joint_rot(),
+                )
+            }
+        };
+        (rel, *parent * g.joint_frame)
+    }
+
+    /// Joint angles and rates in the robot's joint order (`q[7..]`, `v[6..]`).
+    pub fn joint_state(&self, world: &World, q: &mut [f64], qd: &mut [f64]) {
+        let mb = self.multibody(world);
+        let v = mb.generalized_velocity();
+        for g in &self.groups {
+            let link = mb.link(g.link).expect("link of the humanoid");
+            match g.joint {
+                RapierJoint::Revolute { joint, .. } => {
+                    q[joint] = link.joint.coords()[3];
+                    qd[joint] = v[g.dof];
+                }
+                RapierJoint::Spherical { joints, axes } => {
+                    let r = rot_na(link.joint.joint_rot());
+                    let e = euler_angles(&axes, &r);
+                    // Rapier's spherical DOFs are the relative angular velocity in the joint frame.
+                    let w = Vector3::new(v[g.dof], v[g.dof + 1], v[g.dof + 2]);
+                    let rates = euler_axes(&axes, &e)
+                        .try_inverse()
+                        .map_or(Vector3::zeros(), |a| a * w);
+                    for k in 0..3 {
+                        q[joints[k]] = e[k];
+                        qd[joints[k]] = rates[k];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The full state in the robot's layout (`robot.nq`, `robot.nv` values): base pose of the root
+    /// link frame, base velocity of its origin in the base frame, joints.
+    pub fn state(&self, world: &World, q: &mut [f64], v: &mut [f64]) {
+        let root = &world.physics.bodies[self.root_body()];
+        let pose = root.position();
+        q[0..3].copy_from_slice(&pose.translation.to_array());
+        let r = pose.rotation;
+        q[3..7].copy_from_slice(&[r.x, r.y, r.z, r.w]);
+        let (lin, ang) = self.point_velocity(world, self.root_body(), Vector::ZERO);
+        let inv = r.inverse();
+        v[0..3].copy_from_slice(&(inv * lin).to_array());
+        v[3..6].copy_from_slice(&(inv * ang).to_array());
+        let (qj, vj) = (&mut q[BASE_NQ..], &mut v[BASE_NV..]);
+        self.joint_state(world, qj, vj);
+    }
+
+    /// Sets the joint rates (robot joint order), keeping everything else; for tests and resets.
+    pub fn set_joint_rates(&self, world: &mut World, qd: &[f64]) -> Result<(), EnvError> {
+        if qd.len() != self.num_joints() || qd.iter().any(|v| !v.is_finite()) {
+            return Err(EnvError::config(
+                "joint rates",
+                format!("must be {} finite numbers", self.num_joints()),
+            ));
+        }
+        let mut qj = vec![0.0; self.num_joints()];
+        let mut scratch = vec![0.0; self.num_joints()];
+        self.joint_state(world, &mut qj, &mut scratch);
+        let handle = self.root_joint();
+        let (mb, _) = world
+            .physics
+            .multibody_joints
+            .get_mut(handle)
+            .ok_or_else(|| EnvError::config("robot", "multibody missing"))?;
+        let mut v = mb.generalized_velocity_mut();
+        for g in &self.groups {
+            match g.joint {
+                RapierJoint::Revolute { joint, .. } => v[g.dof] = qd[joint],
+                RapierJoint::Spherical { joints, axes } => {
+                    let e = [qj[joints[0]], qj[joints[1]], qj[joints[2]]];
+                    let rates = Vector3::new(qd[joints[0]], qd[joints[1]], qd[joints[2]]);
+                    let w = euler_axes(&axes, &e) * rates;
+                    for k in 0..3 {
+                        v[g.dof + k] = w[k];
+                    }
+                }
+            }
+        }
+        mb.forward_kinematics(&world.physics.bodies, false);
+        mb.update_rigid_bodies(&mut world.physics.bodies, true);
+        Ok(())
+    }
+
+    /// Clips `tau` (robot joint order, N m) to the effort limits into `applied` and adds the torque
+    /// pairs to the links. Call before each [`World::step`] (which clears user forces).
+    pub fn apply_torques(
+        &self,
+        world: &mut World,
+        tau: &[f64],
+        applied: &mut [f64],
+    ) -> Result<(), EnvError> {
+        let n = self.num_joints();
+        if tau.len() != n || applied.len() != n {
+            return Err(EnvError::config(
+                "torques",
+                format!(
+                    "expected {n} values (and as many outputs), got {} and {}",
+                    tau.len(),
+                    applied.len()
+                ),
+            ));
+        }
+        if let Some(i) = tau.iter().position(|t| !t.is_finite()) {
+            return Err(EnvError::config(
+                "torques",
+                format!("torques[{i}] = {} is not finite", tau[i]),
+            ));
+        }
+        for ((t, a), l) in tau.iter().zip(applied.iter_mut()).zip(&self.limits) {
+            *a = t.clamp(-l, *l);
+        }
+        for g in &self.groups {
+            let (rel, frame) = self.joint_rotations(world, g);
+            let local = match g.joint {
+                RapierJoint::Revolute { joint, axis } => axis * applied[joint],
+                RapierJoint::Spherical { joints, axes } => {
+                    let e = euler_angles(&axes, &rel);
+                    let tau3 =
+                        Vector3::new(applied[joints[0]], applied[joints[1]], applied[joints[2]]);
+                    euler_axes(&axes, &e)
+                        .transpose()
+                        .try_inverse()
+                        .map_or(Vector3::zeros(), |a_inv_t| a_inv_t * tau3)
+                }
+            };
+            let torque = frame * vec_glam(&local);
+            super::apply_torque_pair(
+                &mut world.physics.bodies,
+                self.built.bodies[g.parent],
+                self.built.bodies[g.link],
+                torque,
+            );
+        }
+        Ok(())
+    }
+
+    /// How far (rad) the joint angles `q` (robot joint order) are outside their URDF ranges, summed.
+    pub fn limit_violation(&self, q: &[f64]) -> f64 {
+        q.iter()
+            .zip(self.lower.iter().zip(&self.upper))
+            .map(|(&x, (&lo, &hi))| (lo - x).max(0.0) + (x - hi).max(0.0))
+            .sum()
+    }
+
+    /// Which group and slot robot joint `j` is in (for tests).
+    pub fn joint_slot(&self, j: usize) -> (usize, usize) {
+        self.joint_group[j]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_angles_invert_euler_rotation_for_any_axis_order() {
+        let orders = [
+            [Vector3::y(), Vector3::x(), Vector3::z()],
+            [Vector3::x(), Vector3::z(), -Vector3::y()],
+            [Vector3::z(), Vector3::y(), Vector3::x()],
+        ];
+        for axes in &orders {
+            for q in [[0.3, -0.2, 0.7], [-1.2, 0.9, -2.5], [0.0, 1.4, 0.1]] {
+                let r = euler_rotation(axes, &q);
+                let e = euler_angles(axes, &r);
+                for k in 0..3 {
+                    assert!((e[k] - q[k]).abs() < 1e-12, "{axes:?} {q:?} -> {e:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn euler_axes_give_the_relative_angular_velocity() {
+        let axes = [Vector3::y(), Vector3::x(), Vector3::z()];
+        let (q, qd) = ([0.4, -0.3, 0.8], [1.1, -0.7, 0.5]);
+        let h = 1e-6;
+        let q2 = [q[0] + h * qd[0], q[1] + h * qd[1], q[2] + h * qd[2]];
+        let dr = euler_rotation(&axes, &q2) * euler_rotation(&axes, &q).inverse();
+        let w_fd = dr.scaled_axis() / h;
+        let w = euler_axes(&axes, &q) * Vector3::from(qd);
+        assert!((w - w_fd).norm() < 1e-5, "{w} vs {w_fd}");
+    }
+}
