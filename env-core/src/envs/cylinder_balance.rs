@@ -110,6 +110,11 @@ pub struct CylinderBalance {
     humanoid: Humanoid,
     sensors: Sensors,
     readings: SensorReadings,
+    /// The readings and privileged values of the last finite state, kept when the simulation
+    /// diverges so that the final observation stays finite.
+    last_good: SensorReadings,
+    privileged: [f64; OBS_PRIVILEGED],
+    last_privileged: [f64; OBS_PRIVILEGED],
     feet_links: [usize; 2],
     q0: Vec<f64>,
     rng: Rng,
@@ -189,6 +194,9 @@ impl CylinderBalance {
         let nv = robot.nv;
         Ok(CylinderBalance {
             readings: SensorReadings::new(n),
+            last_good: SensorReadings::new(n),
+            privileged: [0.0; OBS_PRIVILEGED],
+            last_privileged: [0.0; OBS_PRIVILEGED],
             config,
             spec,
             world,
@@ -357,6 +365,24 @@ impl CylinderBalance {
                 contact_wrench_between(&self.world.physics, body, c, Vector::ZERO, self.world.dt());
             self.contact[side] = w.normal_force;
         }
+        let root = &self.world.physics.bodies[self.humanoid.root_body()];
+        let (v, _) =
+            self.humanoid
+                .point_velocity(&self.world, self.humanoid.root_body(), Vector::ZERO);
+        let c = self.cylinder();
+        let r = c.rotation();
+        let values = root
+            .translation()
+            .to_array()
+            .into_iter()
+            .chain(v.to_array())
+            .chain(c.translation().to_array())
+            .chain([r.x, r.y, r.z, r.w])
+            .chain(c.linvel().to_array())
+            .chain(c.angvel().to_array());
+        for (o, x) in self.privileged.iter_mut().zip(values) {
+            *o = x;
+        }
     }
 }
 
@@ -426,6 +452,8 @@ impl Env for CylinderBalance {
             }
         }
         for _ in 0..self.config.frame_skip {
+            self.last_good.clone_from(&self.readings);
+            self.last_privileged = self.privileged;
             if self.config.control == Control::Position {
                 self.servo_torques();
             }
@@ -455,6 +483,8 @@ impl Env for CylinderBalance {
             0.0
         };
         if self.diverged() {
+            std::mem::swap(&mut self.readings, &mut self.last_good);
+            self.privileged = self.last_privileged;
             self.ending = Some(Ending::Diverged);
             self.terms = Terms::default();
             return Ok(StepOutcome {
@@ -493,23 +523,8 @@ impl Env for CylinderBalance {
     fn observe(&self, out: &mut [f32]) {
         self.readings.write(&mut out[..OBS_SENSORS]);
         if self.config.observe == Observe::Privileged {
-            let root = &self.world.physics.bodies[self.humanoid.root_body()];
-            let (v, _) =
-                self.humanoid
-                    .point_velocity(&self.world, self.humanoid.root_body(), Vector::ZERO);
-            let c = self.cylinder();
-            let r = c.rotation();
-            let values = root
-                .translation()
-                .to_array()
-                .into_iter()
-                .chain(v.to_array())
-                .chain(c.translation().to_array())
-                .chain([r.x, r.y, r.z, r.w])
-                .chain(c.linvel().to_array())
-                .chain(c.angvel().to_array());
-            for (o, x) in out[OBS_SENSORS..].iter_mut().zip(values) {
-                *o = x as f32;
+            for (o, x) in out[OBS_SENSORS..].iter_mut().zip(&self.privileged) {
+                *o = *x as f32;
             }
         }
     }

@@ -424,6 +424,12 @@ fn an_absurd_torque_diverges_into_a_truncation() {
     eprintln!("absurd torque: ended after {} steps: {out:?}", k + 1);
     assert!(out.truncated && !out.terminated);
     assert_eq!(info[INFO_KEYS.len() - 1], 1.0, "info diverged");
+    let mut obs = vec![0.0f32; env.spec().obs_dim()];
+    env.observe(&mut obs);
+    assert!(
+        obs.iter().all(|x| x.is_finite()),
+        "the last observation stays finite"
+    );
     assert!(env.step(&a).is_err(), "a diverged episode needs a reset");
 }
 
