@@ -1,8 +1,16 @@
 """Single-env step throughput of geta envs next to MuJoCo's, measured in the same run.
 
-The anchor is MuJoCo's ``InvertedPendulum-v5`` through ``gymnasium.make``: the closest gymnasium env to a
-simplified balance model. Each env runs the same loop (constant action, reset on episode end) through
-``gymnasium.make`` with its default wrappers; the ratio is geta steps/s over MuJoCo steps/s.
+Simplified models: the anchor is MuJoCo's ``InvertedPendulum-v5`` through ``gymnasium.make``, the closest
+gymnasium env to a simplified balance model; the ratio is geta steps/s over MuJoCo steps/s.
+
+Full body: ``geta/CylinderBalance-v0`` (25-joint humanoid on a rolling cylinder, rapier, 2 ms steps) next
+to MuJoCo's ``Humanoid-v5`` (17 joints, 15 ms steps) with ``terminate_when_unhealthy=False``. Their steps
+differ in length, so the ratio is of simulated seconds per wall second. Both run zero actions with
+termination off (CylinderBalance: fall, foot and travel limits out of reach), so both robots fall and lie
+on the floor, as a policy-free benchmark of the physics.
+
+Each env runs the same loop (constant action, reset on episode end) through ``gymnasium.make`` with its
+default wrappers.
 
     python evals/bench_step.py [--steps N]
 """
@@ -32,9 +40,33 @@ def steps_per_second(env: gym.Env, steps: int, repeats: int = 3) -> float:
     return best
 
 
+NO_TERMINATION = {"fall_angle": 4.0, "fall_height": 10.0, "max_cylinder_travel": 1e3, "foot_off_time": 1e3}
+
+
+def full_body_rows(steps: int) -> None:
+    anchor_id = "Humanoid-v5"
+    anchor_env = gym.make(anchor_id, terminate_when_unhealthy=False)
+    anchor_dt = anchor_env.unwrapped.dt
+    anchor = steps_per_second(anchor_env, steps) * anchor_dt
+    rows = [
+        ("geta/CylinderBalance-v0", {"feet": "flat"}),
+        ("geta/CylinderBalance-v0", {"feet": "geta"}),
+        ("geta/CylinderBalance-v0", {"feet": "flat", "control": "position"}),
+    ]
+    print(f"| env | kwargs | control step (ms) | simulated s / wall s | ratio vs {anchor_id} |")
+    print("|---|---|---|---|---|")
+    print(f"| {anchor_id} (anchor, no termination) | | {1e3 * anchor_dt:.0f} | {anchor:,.1f} | 1.00 |")
+    for env_id, kwargs in rows:
+        env = gym.make(env_id, **kwargs, **NO_TERMINATION)
+        dt = env.unwrapped.dt
+        rate = steps_per_second(env, steps) * dt
+        print(f"| {env_id} | {kwargs} | {1e3 * dt:.0f} | {rate:,.1f} | {rate / anchor:.2f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--full-body-steps", type=int, default=5_000)
     args = parser.parse_args()
 
     anchor_id = "InvertedPendulum-v5"
@@ -50,6 +82,8 @@ def main() -> None:
     for env_id, kwargs in rows:
         rate = steps_per_second(gym.make(env_id, **kwargs), args.steps)
         print(f"| {env_id} | {kwargs} | {rate:,.0f} | {rate / anchor:.2f} |")
+    print()
+    full_body_rows(args.full_body_steps)
 
 
 if __name__ == "__main__":

@@ -526,10 +526,12 @@ fn bad_kwargs_name_the_parameter() {
 }
 
 #[test]
-#[ignore = "measurement: prints the cost and stability per (dt, substeps); run with --release --ignored"]
+#[ignore = "measurement: prints the cost and stability per substeps; run with --release --ignored"]
 fn cylinder_balance_measurements() {
-    for substeps in [1, 2, 4] {
+    use std::time::Instant;
+    for (feet, substeps) in [("flat", 1), ("flat", 2), ("flat", 4), ("geta", 1)] {
         let mut env = CylinderBalance::from_kwargs(&kw(&[
+            ("feet", ConfigValue::Str(feet.into())),
             ("control", ConfigValue::Str("position".into())),
             ("substeps", ConfigValue::Int(substeps)),
             ("push_force", ConfigValue::Float(0.0)),
@@ -537,7 +539,7 @@ fn cylinder_balance_measurements() {
         .unwrap();
         env.reset(Some(0)).unwrap();
         let a = hold_action(&env);
-        let t0 = std::time::Instant::now();
+        let t0 = Instant::now();
         let mut n = 0;
         for _ in 0..2500 {
             n += 1;
@@ -547,8 +549,76 @@ fn cylinder_balance_measurements() {
         }
         let us = t0.elapsed().as_secs_f64() * 1e6 / n as f64;
         eprintln!(
-            "substeps {substeps}: {us:.1} us/step, PD hold on the free cylinder lasted {:.2} s",
+            "{feet} substeps {substeps}: {us:.1} us/env step; PD hold on the free cylinder lasted {:.2} s",
             n as f64 * PHYSICS_DT
         );
     }
+    // Stability: a stiff PD posture hold for 20 s, flat feet on the floor, geta on a blocked cylinder.
+    for (feet, substeps) in [(Feet::Flat, 1), (Feet::Geta, 1), (Feet::Flat, 2)] {
+        let robot = humanoid(feet);
+        let mut q = pose::standing_pose(&robot, feet, 0.254).unwrap();
+        let mut world = World::new(&WorldConfig {
+            dt: PHYSICS_DT,
+            substeps,
+            cylinder: (feet == Feet::Geta).then(CylinderConfig::default),
+            ..WorldConfig::default()
+        })
+        .unwrap();
+        if feet == Feet::Flat {
+            q[2] -= 2.0 * 0.254;
+        } else {
+            let c = world.cylinder().unwrap().body;
+            let rb = world.physics.bodies.get_mut(c).unwrap();
+            rb.set_body_type(RigidBodyType::Fixed, true);
+        }
+        let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
+        let links = [
+            robot.link_index("l_foot").unwrap(),
+            robot.link_index("r_foot").unwrap(),
+        ];
+        let r = hold(&mut world, &h, &q, 20.0, links);
+        eprintln!(
+            "{feet:?} substeps {substeps}: after a 20 s PD hold tilt {:.1e} rad, support {:.2} N of {:.2} N, max gyro {:.1e}",
+            r.tilt,
+            r.support,
+            robot.total_mass() * 9.81,
+            r.max_rate
+        );
+    }
+    // Where a step's time goes: torque pairs, rapier (its stages from its counters), sensors.
+    let mut env = CylinderBalance::from_kwargs(&kw(&[
+        ("control", ConfigValue::Str("position".into())),
+        ("push_force", ConfigValue::Float(0.0)),
+        ("fall_angle", ConfigValue::Float(4.0)),
+        ("fall_height", ConfigValue::Float(10.0)),
+        ("foot_off_time", ConfigValue::Float(1e3)),
+    ]))
+    .unwrap();
+    env.reset(Some(0)).unwrap();
+    let a = hold_action(&env);
+    env.action.copy_from_slice(&a);
+    let (mut t_torque, mut t_world, mut t_sense) = (0.0, 0.0, 0.0);
+    let steps = 2000;
+    for _ in 0..steps {
+        let t = Instant::now();
+        env.servo_torques();
+        env.humanoid
+            .apply_torques(&mut env.world, &env.tau, &mut env.applied)
+            .unwrap();
+        let t1 = Instant::now();
+        env.world.step();
+        let t2 = Instant::now();
+        env.sense();
+        let t3 = Instant::now();
+        t_torque += (t1 - t).as_secs_f64();
+        t_world += (t2 - t1).as_secs_f64();
+        t_sense += (t3 - t2).as_secs_f64();
+    }
+    let us = |t: f64| 1e6 * t / steps as f64;
+    eprintln!(
+        "per step: servo + torque pairs {:.1} us, rapier step {:.1} us, state + sensors {:.1} us",
+        us(t_torque),
+        us(t_world),
+        us(t_sense)
+    );
 }
