@@ -3,6 +3,7 @@
 //! full-body mapping.
 
 mod cop;
+pub mod full_body;
 mod lqr_balance;
 
 pub use cop::{flat_desired_cop, GetaCopModel};

@@ -1,0 +1,195 @@
+//! Gains and weights of the full-body controller, with documented defaults (MuJoCo-Playground style
+//! `default_config`: one struct, every field public, `FullBodyConfig::default()` is the baseline).
+
+use super::mapping::{MappingWeights, CONTACT_ROWS, CYLINDER_NV, WRENCH_UNKNOWNS};
+use crate::control::ControlError;
+use env_core::model::BASE_NV;
+
+/// The PID of the position mapping (2.30): u = (x_d − x_0) + K_p e + K_i ∫e + K_d ė, and the foot
+/// rotation u/R. The print gives no values: these are ours.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidGains {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    /// The COP-to-rotation ratio R (m/rad).
+    pub r: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct FullBodyConfig {
+    /// Control period (s): the env's control step. 2 ms = 500 Hz, the dissertation's Ch. 4 rate.
+    pub dt: f64,
+    pub gravity: f64,
+    /// Posture PD (2.22) on the joints towards the episode's initial pose: k_p = 100 s⁻², k_d = 20 s⁻¹
+    /// (critically damped, 10 rad/s).
+    pub kp_joint: f64,
+    pub kd_joint: f64,
+    /// The same on the pelvis orientation towards its initial orientation.
+    pub kp_base: f64,
+    pub kd_base: f64,
+    /// Damping of the contact rows' relative velocity, r̂̈ = −k_dc ṙ (s⁻¹).
+    pub kd_contact: f64,
+    /// W_q on the joints (1), on the ankle pitch and roll joints (1e-2: the COP term, not the posture,
+    /// decides their torque), on the pelvis translation (0: the balance decides where the body goes),
+    /// on the pelvis orientation (1) and on the cylinder's coordinates (1e-2: it follows the sagittal
+    /// loop's θ̂̈0).
+    pub w_joint: f64,
+    pub w_ankle: f64,
+    pub w_base_linear: f64,
+    pub w_base_angular: f64,
+    pub w_cylinder: f64,
+    /// W_c on the feet's acceleration relative to the cylinder (1e3) and on the floor contact (1e3):
+    /// the contacts are near-constraints.
+    pub w_contact: f64,
+    pub w_floor: f64,
+    /// W_P on the sagittal and lateral in-plane moments about the desired COP ((N·m)⁻²).
+    pub w_cop: [f64; 2],
+    /// W_τ = w_tau / τ_max² per joint, W_f = w_force (forces) and w_moment (moments) per component:
+    /// small regularisers that pick one solution among the statically indeterminate ones.
+    pub w_tau: f64,
+    pub w_force: f64,
+    pub w_moment: f64,
+    /// Below this normal load (N) the feet have no COP and the measurement falls back to P0.
+    pub min_normal_force: f64,
+    /// Sagittal and lateral PIDs of the position mapping.
+    pub pid_sagittal: PidGains,
+    pub pid_lateral: PidGains,
+}
+
+impl Default for FullBodyConfig {
+    fn default() -> Self {
+        FullBodyConfig {
+            dt: 0.002,
+            gravity: 9.81,
+            kp_joint: 100.0,
+            kd_joint: 20.0,
+            kp_base: 100.0,
+            kd_base: 20.0,
+            kd_contact: 20.0,
+            w_joint: 1.0,
+            w_ankle: 1e-2,
+            w_base_linear: 0.0,
+            w_base_angular: 1.0,
+            w_cylinder: 1e-2,
+            w_contact: 1e3,
+            w_floor: 1e3,
+            w_cop: [1.0, 1.0],
+            w_tau: 1e-4,
+            w_force: 1e-8,
+            w_moment: 1e-6,
+            min_normal_force: 20.0,
+            pid_sagittal: PidGains {
+                kp: 0.5,
+                ki: 0.0,
+                kd: 0.0,
+                r: 1.0,
+            },
+            pid_lateral: PidGains {
+                kp: 0.5,
+                ki: 0.0,
+                kd: 0.0,
+                r: 1.0,
+            },
+        }
+    }
+}
+
+impl FullBodyConfig {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let positive = [("dt", self.dt), ("gravity", self.gravity)];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ControlError::InvalidValue {
+                    name,
+                    reason: format!("must be finite and > 0, got {v}"),
+                });
+            }
+        }
+        let non_negative = [
+            ("kp_joint", self.kp_joint),
+            ("kd_joint", self.kd_joint),
+            ("kp_base", self.kp_base),
+            ("kd_base", self.kd_base),
+            ("kd_contact", self.kd_contact),
+            ("w_joint", self.w_joint),
+            ("w_ankle", self.w_ankle),
+            ("w_base_linear", self.w_base_linear),
+            ("w_base_angular", self.w_base_angular),
+            ("w_cylinder", self.w_cylinder),
+            ("w_contact", self.w_contact),
+            ("w_floor", self.w_floor),
+            ("w_cop", self.w_cop[0]),
+            ("w_cop", self.w_cop[1]),
+            ("w_tau", self.w_tau),
+            ("w_force", self.w_force),
+            ("w_moment", self.w_moment),
+            ("min_normal_force", self.min_normal_force),
+            ("pid_sagittal.kp", self.pid_sagittal.kp),
+            ("pid_sagittal.ki", self.pid_sagittal.ki),
+            ("pid_sagittal.kd", self.pid_sagittal.kd),
+            ("pid_lateral.kp", self.pid_lateral.kp),
+            ("pid_lateral.ki", self.pid_lateral.ki),
+            ("pid_lateral.kd", self.pid_lateral.kd),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ControlError::InvalidValue {
+                    name,
+                    reason: format!("must be finite and >= 0, got {v}"),
+                });
+            }
+        }
+        for (name, v) in [
+            ("w_tau", self.w_tau),
+            ("w_force", self.w_force),
+            ("w_moment", self.w_moment),
+            ("pid_sagittal.r", self.pid_sagittal.r),
+            ("pid_lateral.r", self.pid_lateral.r),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ControlError::InvalidValue {
+                    name,
+                    reason: format!("must be finite and > 0, got {v}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The mapping's diagonal weights for a robot with `nj` joints whose ankle pitch and roll joints
+    /// are `ankles` and efforts `effort`.
+    pub fn mapping_weights(&self, nj: usize, ankles: &[usize], effort: &[f64]) -> MappingWeights {
+        let nv = BASE_NV + nj;
+        let mut w_q = vec![self.w_joint; nv + CYLINDER_NV];
+        w_q[..3].fill(self.w_base_linear);
+        w_q[3..6].fill(self.w_base_angular);
+        for &j in ankles {
+            w_q[BASE_NV + j] = self.w_ankle;
+        }
+        w_q[nv..].fill(self.w_cylinder);
+        let mut w_c = vec![self.w_contact; CONTACT_ROWS];
+        w_c[12..].fill(self.w_floor);
+        let w_tau = effort
+            .iter()
+            .map(|e| {
+                if e.is_finite() && *e > 0.0 {
+                    self.w_tau / (e * e)
+                } else {
+                    self.w_tau
+                }
+            })
+            .collect();
+        let mut w_f = vec![self.w_force; WRENCH_UNKNOWNS];
+        for side in 0..2 {
+            w_f[6 * side + 3..6 * side + 6].fill(self.w_moment);
+        }
+        MappingWeights {
+            w_q,
+            w_c,
+            w_cop: self.w_cop,
+            w_tau,
+            w_f,
+        }
+    }
+}

@@ -1,0 +1,288 @@
+//! The robot's floating-base state and the cylinder's state, from one observation.
+//!
+//! # From the sensors only (`observe="sensors"`)
+//! The IMU gives the pelvis orientation and angular velocity, the encoders the joints, so forward
+//! kinematics on our model gives every link relative to the pelvis. What the sensors cannot see —
+//! the pelvis position and linear velocity and the cylinder state — follows from these assumptions:
+//! * the feet rest on the cylinder and do not slip on it; the cylinder rolls on the floor (z = 0)
+//!   without slipping and does not slide along its axis;
+//! * its roll angle is the simplified models' θ0 (flat: α − d/r0 from the COP, geta: the foot
+//!   inclination α) and it started at x = 0 with θ0 = 0, so its centre is (r0 θ0, ·, r0);
+//! * the cylinder centre lies r0 below the sole plane under the contact line (flat: under the
+//!   measured COP) or √(r0² − a_t²) below the middle of the tooth plane (geta);
+//! * nothing is known laterally, so y is measured from the feet's midpoint (the cylinder's centre
+//!   and the feet's midpoint share y = 0).
+//!
+//! Velocities: the cylinder's roll rate is the feet's pitch rate (geta: the feet turn with it) or
+//! the feet's pitch rate minus the loop's estimate of the foot roll rate θ̂̇1 (flat). The pelvis linear
+//! velocity makes each foot's contact point move with the cylinder's material point under it.
+//!
+//! # Privileged (`observe="privileged"`)
+//! The true pelvis position and velocity and the cylinder's centre, velocities and roll angle
+//! (2·atan2(q_y, q_w) of its orientation: the world builds the cylinder with identity orientation,
+//! axis along y) replace the estimates above. The simplified models' configuration is still measured
+//! from the sensors, as the balance loops would be on the robot.
+
+use super::cop::{
+    measure_configuration, measure_cop, CopPlane, FootWrench, SimplifiedConfiguration,
+};
+use super::geometry::{CylinderParams, HumanoidGeometry};
+use super::observation::Observation;
+use env_core::dynamics::{forward_kinematics, jacobian, Data};
+use env_core::model::humanoid::Feet;
+use env_core::model::spatial::Se3;
+use env_core::model::{BASE_NQ, BASE_NV};
+use nalgebra::{DMatrix, Vector3};
+
+/// The cylinder's planar state: centre (x, z), roll θ about +y, and their rates.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CylinderState {
+    pub centre: Vector3<f64>,
+    pub theta: f64,
+    pub velocity: Vector3<f64>,
+    pub omega: f64,
+}
+
+impl CylinderState {
+    /// Velocity of the cylinder's material point at `p`: v_c + θ̇ e_y × (p − c).
+    pub fn point_velocity(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        let r = p - self.centre;
+        self.velocity + Vector3::new(self.omega * r.z, 0.0, -self.omega * r.x)
+    }
+}
+
+/// Everything the controller measures or estimates in one step.
+#[derive(Clone, Debug)]
+pub struct StateEstimate {
+    /// Robot configuration and velocity (see `env_core::model` for the layout).
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub cylinder: CylinderState,
+    /// World pose of each foot link.
+    pub foot_pose: [Se3; 2],
+    /// Model-ankle projection P0ᵢ on the COP plane and inclination αᵢ of each foot.
+    pub plane_points: [Vector3<f64>; 2],
+    pub alphas: [f64; 2],
+    /// The mean COP plane (2.16).
+    pub plane: CopPlane,
+    /// Ankle wrenches on the feet, world axes, moments about the ankles.
+    pub wrenches: [FootWrench; 2],
+    pub cop: Vector3<f64>,
+    /// False when the feet carry less than the minimum normal force: `cop` is then P0.
+    pub cop_valid: bool,
+    pub com: Vector3<f64>,
+    pub config: SimplifiedConfiguration,
+    /// 6 × nv Jacobians of the ankle points (linear rows first, world axes), after `estimate_velocity`.
+    pub jacobians: [DMatrix<f64>; 2],
+    /// Contact points used for the velocity estimate.
+    contacts: [Vector3<f64>; 2],
+}
+
+impl StateEstimate {
+    pub fn new(geometry: &HumanoidGeometry) -> Self {
+        let r = &geometry.robot;
+        StateEstimate {
+            q: r.neutral(),
+            v: vec![0.0; r.nv],
+            cylinder: CylinderState::default(),
+            foot_pose: [Se3::identity(); 2],
+            plane_points: [Vector3::zeros(); 2],
+            alphas: [0.0; 2],
+            plane: CopPlane {
+                p0: Vector3::zeros(),
+                alpha: 0.0,
+            },
+            wrenches: [FootWrench::default(); 2],
+            cop: Vector3::zeros(),
+            cop_valid: false,
+            com: Vector3::zeros(),
+            config: SimplifiedConfiguration::default(),
+            jacobians: [DMatrix::zeros(6, r.nv), DMatrix::zeros(6, r.nv)],
+            contacts: [Vector3::zeros(); 2],
+        }
+    }
+
+    /// Positions: pelvis pose, feet, COP, COM, the simplified configuration and the cylinder.
+    pub fn measure(
+        &mut self,
+        geometry: &HumanoidGeometry,
+        cylinder: &CylinderParams,
+        l0: f64,
+        min_normal: f64,
+        data: &mut Data,
+        obs: &Observation,
+    ) {
+        let robot = &geometry.robot;
+        let base = obs
+            .privileged
+            .map_or(Vector3::zeros(), |p| p.pelvis_position);
+        self.q[..3].copy_from_slice(base.as_slice());
+        self.q[3..7].copy_from_slice(&obs.pelvis_quat);
+        self.q[BASE_NQ..].copy_from_slice(&obs.q);
+        forward_kinematics(robot, data, &self.q);
+        for side in 0..2 {
+            let link = &robot.links[geometry.foot_links[side]];
+            let pose = data.world_from_body[link.body].compose(&link.placement);
+            self.foot_pose[side] = pose;
+            self.plane_points[side] = pose.act_point(&geometry.plane_point);
+            let x = pose.rotation.column(0);
+            self.alphas[side] = (-x[2]).atan2(x[0]);
+            self.wrenches[side] = FootWrench {
+                point: pose.translation,
+                force: pose.rotation * obs.ft_force[side],
+                moment: pose.rotation * obs.ft_moment[side],
+            };
+        }
+        self.com = com_of(geometry, data);
+        self.plane = CopPlane {
+            p0: 0.5 * (self.plane_points[0] + self.plane_points[1]),
+            alpha: 0.5 * (self.alphas[0] + self.alphas[1]),
+        };
+        match measure_cop(&self.plane, &self.wrenches, min_normal) {
+            Ok(c) => {
+                self.cop = c;
+                self.cop_valid = true;
+            }
+            Err(_) => {
+                self.cop = self.plane.p0;
+                self.cop_valid = false;
+            }
+        }
+        self.config = measure_configuration(
+            geometry.feet,
+            cylinder.radius,
+            l0,
+            geometry.h_t,
+            &self.plane_points,
+            &self.alphas,
+            &self.cop,
+            &self.com,
+        );
+
+        // The cylinder centre relative to the feet, and each foot's contact point on it.
+        let r0 = cylinder.radius;
+        let depth = (r0 * r0 - geometry.a_t * geometry.a_t).sqrt();
+        let mut centre = Vector3::zeros();
+        for side in 0..2 {
+            let alpha = self.alphas[side];
+            let n = Vector3::new(alpha.sin(), 0.0, alpha.cos());
+            let t = Vector3::new(alpha.cos(), 0.0, -alpha.sin());
+            let p0 = self.plane_points[side];
+            let contact = match geometry.feet {
+                Feet::Flat => p0 + t * (self.cop - p0).dot(&t),
+                Feet::Geta => p0,
+            };
+            self.contacts[side] = contact;
+            centre += 0.5 * (contact - n * depth);
+        }
+        centre.y = 0.5 * (self.plane_points[0].y + self.plane_points[1].y);
+        match obs.privileged {
+            Some(p) => {
+                let o = p.cylinder_orientation;
+                self.cylinder.centre = p.cylinder_centre;
+                self.cylinder.theta = 2.0 * o[1].atan2(o[3]);
+                self.cylinder.velocity = p.cylinder_velocity;
+                self.cylinder.omega = p.cylinder_angular_velocity.y;
+            }
+            None => {
+                let theta = self.config.theta0;
+                let absolute = Vector3::new(r0 * theta, 0.0, r0);
+                let shift = absolute - centre;
+                self.q[0] += shift.x;
+                self.q[1] += shift.y;
+                self.q[2] += shift.z;
+                self.shift(&shift);
+                forward_kinematics(robot, data, &self.q);
+                self.cylinder.centre = absolute;
+                self.cylinder.theta = theta;
+            }
+        }
+    }
+
+    fn shift(&mut self, s: &Vector3<f64>) {
+        for side in 0..2 {
+            self.foot_pose[side].translation += s;
+            self.plane_points[side] += s;
+            self.wrenches[side].point += s;
+            self.contacts[side] += s;
+        }
+        self.plane.p0 += s;
+        self.cop += s;
+        self.com += s;
+    }
+
+    /// Velocities, after [`Self::measure`]: `theta1_rate` is the flat-foot loop's θ̂̇1 (ignored for
+    /// geta feet and with privileged observations). Also fills the ankle Jacobians.
+    pub fn estimate_velocity(
+        &mut self,
+        geometry: &HumanoidGeometry,
+        cylinder: &CylinderParams,
+        data: &mut Data,
+        obs: &Observation,
+        theta1_rate: f64,
+    ) {
+        let robot = &geometry.robot;
+        self.v[..3].fill(0.0);
+        self.v[3..6].copy_from_slice(obs.gyro.as_slice());
+        self.v[BASE_NV..].copy_from_slice(&obs.qd);
+        for side in 0..2 {
+            let j = jacobian(
+                robot,
+                data,
+                &self.q,
+                geometry.foot_links[side],
+                &Vector3::zeros(),
+            );
+            self.jacobians[side].copy_from(j);
+        }
+        let base_rot = data.world_from_body[0].rotation;
+        match obs.privileged {
+            Some(p) => {
+                let v = base_rot.transpose() * p.pelvis_velocity;
+                self.v[..3].copy_from_slice(v.as_slice());
+            }
+            None => {
+                // Foot twists with zero pelvis linear velocity.
+                let mut pitch_rate = 0.0;
+                let mut twists = [(Vector3::zeros(), Vector3::zeros()); 2];
+                for side in 0..2 {
+                    let j = &self.jacobians[side];
+                    let t: [f64; 6] = std::array::from_fn(|r| {
+                        (0..self.v.len()).map(|c| j[(r, c)] * self.v[c]).sum()
+                    });
+                    twists[side] = (
+                        Vector3::new(t[0], t[1], t[2]),
+                        Vector3::new(t[3], t[4], t[5]),
+                    );
+                    pitch_rate += 0.5 * t[4];
+                }
+                let omega = match geometry.feet {
+                    Feet::Flat => pitch_rate - theta1_rate,
+                    Feet::Geta => pitch_rate,
+                };
+                self.cylinder.omega = omega;
+                self.cylinder.velocity = Vector3::new(cylinder.radius * omega, 0.0, 0.0);
+                let mut base_velocity = Vector3::zeros();
+                for side in 0..2 {
+                    let (lin, ang) = twists[side];
+                    let arm = self.contacts[side] - self.foot_pose[side].translation;
+                    let point = lin + ang.cross(&arm);
+                    base_velocity +=
+                        0.5 * (self.cylinder.point_velocity(&self.contacts[side]) - point);
+                }
+                let v = base_rot.transpose() * base_velocity;
+                self.v[..3].copy_from_slice(v.as_slice());
+            }
+        }
+    }
+}
+
+/// Whole-body COM after forward kinematics.
+fn com_of(geometry: &HumanoidGeometry, data: &Data) -> Vector3<f64> {
+    let (mut sum, mut mass) = (Vector3::zeros(), 0.0);
+    for (i, b) in geometry.robot.bodies.iter().enumerate() {
+        sum += data.world_from_body[i].act_point(&b.inertia.com) * b.inertia.mass;
+        mass += b.inertia.mass;
+    }
+    sum / mass
+}
