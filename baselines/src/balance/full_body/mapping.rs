@@ -275,7 +275,12 @@ impl TorqueMapping {
             self.phi0[i] = -self.bias[i];
         }
         self.phi0[nv] = 0.0;
-        self.phi0[nv + 1] = -self.gravity;
+        // An infinitely heavy cylinder is a fixed one: nothing, gravity included, moves it.
+        self.phi0[nv + 1] = if self.cylinder.mass.is_finite() {
+            -self.gravity
+        } else {
+            0.0
+        };
         self.phi0[nv + 2] = 0.0;
 
         // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift.
