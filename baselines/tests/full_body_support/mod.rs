@@ -177,3 +177,30 @@ pub fn observation(
     }
     row
 }
+
+/// A static stance on the cylinder (COM over the axis) with each contact carrying an equal share of
+/// the weight, as an observation row; `privileged` appends the true pelvis and cylinder states.
+pub fn static_observation(
+    g: &HumanoidGeometry,
+    models: &SimplifiedModels,
+    privileged: bool,
+) -> (Pose, Vec<f64>) {
+    let config: &[f64] = match g.feet {
+        Feet::Flat => &[0.0, 0.0, 0.0, -0.01],
+        Feet::Geta => &[0.0, 0.0, -0.01],
+    };
+    let pose = pose_from_configuration(g, models, config);
+    let weight = g.robot.total_mass() * 9.81;
+    let k = pose.contacts.len() as f64;
+    let forces = vec![Vector3::new(0.0, 0.0, weight / k); pose.contacts.len()];
+    let v = vec![0.0; g.robot.nv];
+    let mut row = observation(g, &pose.q, &v, &pose.contacts, &forces);
+    if privileged {
+        row.extend_from_slice(&pose.q[..3]);
+        row.extend_from_slice(&[0.0; 3]);
+        row.extend_from_slice(pose.centre.as_slice());
+        row.extend_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+        row.extend_from_slice(&[0.0; 6]);
+    }
+    (pose, row)
+}

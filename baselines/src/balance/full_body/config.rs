@@ -50,6 +50,13 @@ pub struct FullBodyConfig {
     pub w_tau: f64,
     pub w_force: f64,
     pub w_moment: f64,
+    /// Flat-foot loop weights R = flat_r·I and R_o = flat_r_o·I. The humanoid's feet are light
+    /// (I1 = 0.014 kg m², so the foot-rocking mode is √(G1/I1) = 107 rad/s): with the foundation's
+    /// defaults (R = 1e-2, R_o = 1e-4) the loop sampled at 2 ms has spectral radius 1.055; R = 0.1
+    /// and R_o = 1e-3 (observer bandwidth 5.6 rad/s) are stable at 2 ms. Geta feet keep the
+    /// foundation's defaults.
+    pub flat_r: f64,
+    pub flat_r_o: f64,
     /// Below this normal load (N) the feet have no COP and the measurement falls back to P0.
     pub min_normal_force: f64,
     /// Sagittal and lateral PIDs of the position mapping.
@@ -78,6 +85,8 @@ impl Default for FullBodyConfig {
             w_tau: 1e-4,
             w_force: 1e-8,
             w_moment: 1e-6,
+            flat_r: 0.1,
+            flat_r_o: 1e-3,
             min_normal_force: 20.0,
             pid_sagittal: PidGains {
                 kp: 0.5,
@@ -144,6 +153,8 @@ impl FullBodyConfig {
             ("w_tau", self.w_tau),
             ("w_force", self.w_force),
             ("w_moment", self.w_moment),
+            ("flat_r", self.flat_r),
+            ("flat_r_o", self.flat_r_o),
             ("pid_sagittal.r", self.pid_sagittal.r),
             ("pid_lateral.r", self.pid_lateral.r),
         ] {

@@ -131,6 +131,8 @@ impl FullBodyBalance {
                 let mut c = BalanceConfig::sagittal_flat_default();
                 c.dt = config.dt;
                 c.u_limit[0] = ankle_torque;
+                c.r.fill_diagonal(config.flat_r);
+                c.r_o.fill_diagonal(config.flat_r_o);
                 (LqrBalance::flat(&FlatFoot::new(models.sagittal), &c)?, None)
             }
             Some(g) => {

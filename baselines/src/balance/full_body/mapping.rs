@@ -284,7 +284,18 @@ impl TorqueMapping {
         self.phi0[nv + 2] = 0.0;
 
         // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift.
-        self.psi.gemm(1.0, &self.j_rel, &self.phi, 0.0);
+        // By hand: nalgebra's dynamic gemm allocates packing buffers, and J_rel is sparse.
+        self.psi.fill(0.0);
+        for i in 0..CONTACT_ROWS {
+            for k in 0..nvb {
+                let jk = self.j_rel[(i, k)];
+                if jk != 0.0 {
+                    for a in 0..self.psi.ncols() {
+                        self.psi[(i, a)] += jk * self.phi[(k, a)];
+                    }
+                }
+            }
+        }
         self.psi0.copy_from(&self.drift);
         self.psi0.gemv(1.0, &self.j_rel, &self.phi0, 1.0);
 

@@ -1,0 +1,53 @@
+//! `FullBodyBalance::act` must not allocate: counted with a wrapping global allocator.
+
+mod full_body_support;
+
+use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
+use env_core::model::humanoid::Feet;
+use full_body_support::static_observation;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn act_does_not_allocate() {
+    for feet in [Feet::Flat, Feet::Geta] {
+        for control in [Control::Torque, Control::Position] {
+            let mut c = FullBodyBalance::for_env(
+                feet,
+                0.254,
+                157.0,
+                control,
+                ObserveMode::Sensors,
+                1,
+                FullBodyConfig::default(),
+            )
+            .unwrap();
+            let g = c.geometry().clone();
+            let (_, row) = static_observation(&g, c.models(), false);
+            let mut a = vec![0.0; g.num_joints()];
+            c.act(&row, &[true], &mut a).unwrap();
+            let before = ALLOCS.load(Ordering::SeqCst);
+            for _ in 0..10 {
+                c.act(&row, &[false], &mut a).unwrap();
+            }
+            let n = ALLOCS.load(Ordering::SeqCst) - before;
+            assert_eq!(n, 0, "{feet:?} {control:?}: {n} allocations in 10 steps");
+        }
+    }
+}
