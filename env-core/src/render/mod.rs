@@ -30,6 +30,7 @@ mod geom;
 mod png;
 mod renderer;
 mod scene;
+mod tiles;
 
 pub use camera::{Camera, View, WorldFrame};
 pub use error::{RenderError, MAX_SIDE};

@@ -1,10 +1,12 @@
 //! The CPU ray caster: owns its frame buffers and turns a [`Scene`] seen by a [`Camera`] into an
 //! `H × W × 3` RGB frame.
 //!
-//! A frame is made in four passes over each band of rows, each pixel independent of the others
-//! (so the result does not depend on how the rows are split or on the thread count):
-//! 1. visibility: the ground's depth initialises the z-buffer, then each opaque primitive tests
-//!    only the pixels inside its projected bounding rectangle and keeps the nearest hit and its id;
+//! The frame is cut into 16×16 tiles. Each primitive is made camera-relative once per frame and
+//! binned to the tiles its screen footprint can cover (see [`super::tiles`]). Each tile then runs
+//! four passes on stack buffers that stay in the L1 cache, each pixel independent of the others
+//! (so the result depends neither on the binning nor on the thread count):
+//! 1. visibility: the ground's depth initialises the z-buffer, then each opaque primitive binned
+//!    to the tile tests the pixels of its rectangle there and keeps the nearest hit and its id;
 //! 2. the same for translucent primitives into a second buffer, in front of the opaque depth;
 //! 3. contact shadows: each opaque primitive near the ground darkens the ground pixels around the
 //!    projection of its bounding spheres along the light (a soft blob, not a cast shadow);
@@ -15,6 +17,7 @@ use super::camera::{Basis, Camera};
 use super::error::{check_size, RenderError};
 use super::geom::{BoundSphere, Capsule, Cone, Cuboid, Cylinder, Sphere, NEAR};
 use super::scene::{Ground, Lighting, Material, Rgb, Scene, Shape};
+use super::tiles::{Bins, Footprint, Grid, Rect, TILE, TILE_PIXELS};
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 
@@ -22,8 +25,6 @@ type V = Vector3<f64>;
 
 const SKY: u32 = u32::MAX;
 const GROUND: u32 = u32::MAX - 1;
-/// Rows per band when the frame is split over threads.
-const BAND_ROWS: usize = 16;
 /// Brightness of a cylinder's dark stripes relative to its light ones.
 const STRIPE_DARK: f64 = 0.55;
 
@@ -57,21 +58,12 @@ impl Geom {
     }
 }
 
-/// Screen rectangle, half-open: columns `x0..x1`, rows `y0..y1`.
-#[derive(Clone, Copy, Debug)]
-struct Rect {
-    x0: usize,
-    x1: usize,
-    y0: usize,
-    y1: usize,
-}
-
-/// A primitive made ready for one frame: camera-relative geometry, its screen rectangle and the
+/// A primitive made ready for one frame: camera-relative geometry, its screen footprint and the
 /// index of the scene primitive it came from (an arrow gives two).
 #[derive(Clone, Copy, Debug)]
 struct Prepared {
     geom: Geom,
-    rect: Rect,
+    footprint: Footprint,
     material: Material,
     source: usize,
 }
@@ -85,7 +77,7 @@ struct Shadow {
     b: V,
     radius: f64,
     strength: f64,
-    rect: Rect,
+    footprint: Footprint,
 }
 
 /// Darkest a contact shadow makes the ground (fraction of light removed).
@@ -94,6 +86,7 @@ const SHADOW_STRENGTH: f64 = 0.45;
 /// Everything the passes read, fixed for one frame.
 struct Frame<'a> {
     width: usize,
+    grid: &'a Grid,
     basis: Basis,
     eye: Point3<f64>,
     xs: &'a [f64],
@@ -107,6 +100,19 @@ struct Frame<'a> {
     opaque: &'a [Prepared],
     translucent: &'a [Prepared],
     shadows: &'a [Shadow],
+    opaque_bins: &'a Bins,
+    translucent_bins: &'a Bins,
+    shadow_bins: &'a Bins,
+}
+
+/// One tile's z-buffers, on the stack.
+struct TileBuffers {
+    depth: [f64; TILE_PIXELS],
+    ids: [u32; TILE_PIXELS],
+    ghost_depth: [f64; TILE_PIXELS],
+    ghost_ids: [u32; TILE_PIXELS],
+    /// Fraction of light reaching each ground pixel (contact shadows).
+    light: [f64; TILE_PIXELS],
 }
 
 /// A CPU renderer with fixed frame size. It owns all its buffers: after the first frame (and once
@@ -117,18 +123,18 @@ pub struct Renderer {
     height: usize,
     parallel: bool,
     rgb: Vec<u8>,
-    depth: Vec<f64>,
+    /// What each pixel of the last frame shows (for [`Renderer::pixel_hit`]).
     ids: Vec<u32>,
-    ghost_depth: Vec<f64>,
-    ghost_ids: Vec<u32>,
-    /// Fraction of light reaching each ground pixel (contact shadows).
-    ground_light: Vec<f64>,
     /// Image-plane offsets of the pixel centres per column and per row (units of the focal length).
     xs: Vec<f64>,
     ys: Vec<f64>,
+    grid: Grid,
     opaque: Vec<Prepared>,
     translucent: Vec<Prepared>,
     shadows: Vec<Shadow>,
+    opaque_bins: Bins,
+    translucent_bins: Bins,
+    shadow_bins: Bins,
     /// Tests switch culling off to compare with every ray tested against every primitive.
     #[cfg(test)]
     cull: bool,
@@ -142,21 +148,23 @@ impl Renderer {
     pub fn new(width: usize, height: usize) -> Result<Renderer, RenderError> {
         check_size(width, height)?;
         let n = width * height;
+        let grid = Grid::new(width, height);
+        let tiles = grid.tiles();
         Ok(Renderer {
             width,
             height,
             parallel: false,
             rgb: vec![0; n * 3],
-            depth: vec![0.0; n],
             ids: vec![SKY; n],
-            ghost_depth: vec![0.0; n],
-            ghost_ids: vec![SKY; n],
-            ground_light: vec![1.0; n],
             xs: vec![0.0; width],
             ys: vec![0.0; height],
+            grid,
             opaque: Vec::new(),
             translucent: Vec::new(),
             shadows: Vec::new(),
+            opaque_bins: Bins::new(tiles),
+            translucent_bins: Bins::new(tiles),
+            shadow_bins: Bins::new(tiles),
             #[cfg(test)]
             cull: true,
         })
@@ -170,8 +178,8 @@ impl Renderer {
         self.height
     }
 
-    /// Splits frames into bands of rows rendered on rayon's pool. The frame is bit-identical either
-    /// way; off by default because vectorised envs already use the cores.
+    /// Splits frames into bands of tile rows rendered on rayon's pool. The frame is bit-identical
+    /// either way; off by default because vectorised envs already use the cores.
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel;
     }
@@ -183,16 +191,10 @@ impl Renderer {
 
     /// Addresses and capacities of every buffer, to check that frames do not reallocate.
     #[cfg(test)]
-    pub(super) fn buffer_fingerprint(&self) -> [(usize, usize); 11] {
-        [
+    pub(super) fn buffer_fingerprint(&self) -> Vec<(usize, usize)> {
+        let mut fp = vec![
             (self.rgb.as_ptr() as usize, self.rgb.capacity()),
-            (self.depth.as_ptr() as usize, self.depth.capacity()),
             (self.ids.as_ptr() as usize, self.ids.capacity()),
-            (
-                self.ghost_depth.as_ptr() as usize,
-                self.ghost_depth.capacity(),
-            ),
-            (self.ghost_ids.as_ptr() as usize, self.ghost_ids.capacity()),
             (self.xs.as_ptr() as usize, self.xs.capacity()),
             (self.ys.as_ptr() as usize, self.ys.capacity()),
             (self.opaque.as_ptr() as usize, self.opaque.capacity()),
@@ -200,12 +202,18 @@ impl Renderer {
                 self.translucent.as_ptr() as usize,
                 self.translucent.capacity(),
             ),
-            (
-                self.ground_light.as_ptr() as usize,
-                self.ground_light.capacity(),
-            ),
             (self.shadows.as_ptr() as usize, self.shadows.capacity()),
-        ]
+        ];
+        for b in [&self.opaque_bins, &self.translucent_bins, &self.shadow_bins] {
+            fp.extend(b.fingerprint());
+        }
+        fp
+    }
+
+    /// (primitive, tile) pairs the last frame tested, opaque and translucent.
+    #[cfg(test)]
+    pub(super) fn binned_pairs(&self) -> usize {
+        self.opaque_bins.pairs() + self.translucent_bins.pairs()
     }
 
     /// The last frame: row-major `height × width × 3` RGB.
@@ -238,11 +246,19 @@ impl Renderer {
         for (j, y) in self.ys.iter_mut().enumerate() {
             *y = (0.5 * h as f64 - j as f64 - 0.5) / focal;
         }
+        self.grid.set_rays(&self.xs, &self.ys, focal);
         self.prepare(scene, camera.eye, &basis, focal);
         self.prepare_shadows(scene, camera.eye, &basis, focal);
+        self.opaque_bins
+            .build(&self.grid, self.opaque.iter().map(|p| &p.footprint));
+        self.translucent_bins
+            .build(&self.grid, self.translucent.iter().map(|p| &p.footprint));
+        self.shadow_bins
+            .build(&self.grid, self.shadows.iter().map(|s| &s.footprint));
 
         let frame = Frame {
             width: w,
+            grid: &self.grid,
             basis,
             eye: camera.eye,
             xs: &self.xs,
@@ -269,60 +285,53 @@ impl Renderer {
             opaque: &self.opaque,
             translucent: &self.translucent,
             shadows: &self.shadows,
+            opaque_bins: &self.opaque_bins,
+            translucent_bins: &self.translucent_bins,
+            shadow_bins: &self.shadow_bins,
         };
-        let band = BAND_ROWS * w;
+        let band = TILE * w;
         if self.parallel {
-            self.depth
+            self.ids
                 .par_chunks_mut(band)
-                .zip(self.ids.par_chunks_mut(band))
-                .zip(self.ghost_depth.par_chunks_mut(band))
-                .zip(self.ghost_ids.par_chunks_mut(band))
-                .zip(self.ground_light.par_chunks_mut(band))
                 .zip(self.rgb.par_chunks_mut(band * 3))
                 .enumerate()
-                .for_each(|(k, (((((depth, ids), gd), gi), gl), rgb))| {
-                    frame.band(k * BAND_ROWS, depth, ids, gd, gi, gl, rgb)
-                });
+                .for_each(|(ty, (ids, rgb))| frame.band(ty, ids, rgb));
         } else {
-            frame.band(
-                0,
-                &mut self.depth,
-                &mut self.ids,
-                &mut self.ghost_depth,
-                &mut self.ghost_ids,
-                &mut self.ground_light,
-                &mut self.rgb,
-            );
+            for (ty, (ids, rgb)) in self
+                .ids
+                .chunks_mut(band)
+                .zip(self.rgb.chunks_mut(band * 3))
+                .enumerate()
+            {
+                frame.band(ty, ids, rgb);
+            }
         }
         Ok(&self.rgb)
     }
 
-    /// Converts the scene's primitives to camera-relative form with their screen rectangles,
+    /// Whether primitives are binned by footprint (always, except in the brute-force reference).
+    fn culls(&self) -> bool {
+        #[cfg(test)]
+        return self.cull;
+        #[cfg(not(test))]
+        true
+    }
+
+    /// Converts the scene's primitives to camera-relative form with their screen footprints,
     /// dropping those entirely off screen.
     fn prepare(&mut self, scene: &Scene, eye: Point3<f64>, basis: &Basis, focal: f64) {
         self.opaque.clear();
         self.translucent.clear();
         let rel = |p: &Point3<f64>| p - eye;
+        let (w, h, cull) = (self.width, self.height, self.culls());
         for (source, prim) in scene.primitives.iter().enumerate() {
             let mut emit = |geom: Geom| {
-                let Some(rect) = screen_rect(&geom.bounds(), basis, focal, self.width, self.height)
-                else {
+                let Some(footprint) = footprint(&geom.bounds(), basis, focal, w, h, cull) else {
                     return;
-                };
-                #[cfg(test)]
-                let rect = if self.cull {
-                    rect
-                } else {
-                    Rect {
-                        x0: 0,
-                        x1: self.width,
-                        y0: 0,
-                        y1: self.height,
-                    }
                 };
                 let p = Prepared {
                     geom,
-                    rect,
+                    footprint,
                     material: prim.material,
                     source,
                 };
@@ -401,6 +410,7 @@ impl Renderer {
             return; // light at or below the horizon: shadows would stretch to infinity
         }
         let p0 = g.point - eye;
+        let (w, h, cull) = (self.width, self.height, self.culls());
         for p in &self.opaque {
             let [(c1, r1), (c2, r2)] = p.geom.bounds();
             let r = r1.max(r2);
@@ -414,101 +424,44 @@ impl Renderer {
             let a = c1 - l * (h1 / ln);
             let b = c2 - l * (h2 / ln);
             let radius = 1.3 * r + 0.3 * gap;
-            let Some(rect) = screen_rect(
-                &[(a, radius), (b, radius)],
-                basis,
-                focal,
-                self.width,
-                self.height,
-            ) else {
+            let Some(footprint) = footprint(&[(a, radius), (b, radius)], basis, focal, w, h, cull)
+            else {
                 continue;
-            };
-            #[cfg(test)]
-            let rect = if self.cull {
-                rect
-            } else {
-                Rect {
-                    x0: 0,
-                    x1: self.width,
-                    y0: 0,
-                    y1: self.height,
-                }
             };
             self.shadows.push(Shadow {
                 a,
                 b,
                 radius,
                 strength: SHADOW_STRENGTH * fade,
-                rect,
+                footprint,
             });
         }
     }
 }
 
-/// The pixels whose rays can meet the union of the bounding spheres, or `None` if off screen.
-fn screen_rect(
-    spheres: &[BoundSphere; 2],
+/// The footprint of `bounds`, or every pixel for the brute-force reference (`cull` false).
+fn footprint(
+    bounds: &[BoundSphere; 2],
     basis: &Basis,
     focal: f64,
     width: usize,
     height: usize,
-) -> Option<Rect> {
-    let (mut xlo, mut xhi, mut ylo, mut yhi) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for (c, r) in spheres {
-        let z = c.dot(&basis.forward);
-        if z + r <= NEAR {
-            continue; // wholly behind the eye
-        }
-        if z - r <= NEAR {
-            // Straddles the eye plane: its projection is unbounded.
-            xlo = f64::NEG_INFINITY;
-            xhi = f64::INFINITY;
-            ylo = f64::NEG_INFINITY;
-            yhi = f64::INFINITY;
-            continue;
-        }
-        let (lo, hi) = tangent_range(c.dot(&basis.right), z, *r);
-        xlo = xlo.min(lo);
-        xhi = xhi.max(hi);
-        let (lo, hi) = tangent_range(c.dot(&basis.up), z, *r);
-        ylo = ylo.min(lo);
-        yhi = yhi.max(hi);
+    cull: bool,
+) -> Option<Footprint> {
+    let f = Footprint::of(bounds, basis, focal, width, height)?;
+    if cull {
+        Some(f)
+    } else {
+        Some(Footprint {
+            rect: Rect {
+                x0: 0,
+                x1: width,
+                y0: 0,
+                y1: height,
+            },
+            stadium: None,
+        })
     }
-    if xlo > xhi {
-        return None;
-    }
-    // Pixel i's ray has x' = (i + 0.5 - W/2)/f; one pixel of margin absorbs rounding.
-    let (w, h) = (width as f64, height as f64);
-    let col = |x: f64| x * focal + 0.5 * w - 0.5;
-    let row = |y: f64| 0.5 * h - 0.5 - y * focal;
-    let x0 = (col(xlo).ceil() - 1.0).clamp(0.0, w);
-    let x1 = (col(xhi).floor() + 2.0).clamp(0.0, w);
-    let y0 = (row(yhi).ceil() - 1.0).clamp(0.0, h);
-    let y1 = (row(ylo).floor() + 2.0).clamp(0.0, h);
-    if x0 >= x1 || y0 >= y1 {
-        return None;
-    }
-    Some(Rect {
-        x0: x0 as usize,
-        x1: x1 as usize,
-        y0: y0 as usize,
-        y1: y1 as usize,
-    })
-}
-
-/// The range of `x/z` over a circle of radius `r` centred at `(x, z)`, `z > r`: the slopes of its
-/// two tangents through the origin.
-fn tangent_range(x: f64, z: f64, r: f64) -> (f64, f64) {
-    let s = (x * x + z * z - r * r).max(0.0).sqrt();
-    (
-        (x * s - r * z) / (z * s + x * r),
-        (x * s + r * z) / (z * s - x * r),
-    )
 }
 
 impl Frame<'_> {
@@ -519,56 +472,77 @@ impl Frame<'_> {
         (b.forward + b.right * x + b.up * y, 1.0 + x * x + y * y)
     }
 
-    /// Renders rows `row0..` (as many as `depth` holds) into the band's slices.
-    fn band(
-        &self,
-        row0: usize,
-        depth: &mut [f64],
-        ids: &mut [u32],
-        ghost_depth: &mut [f64],
-        ghost_ids: &mut [u32],
-        ground_light: &mut [f64],
-        rgb: &mut [u8],
-    ) {
-        let w = self.width;
-        let rows = depth.len() / w;
-        self.init_ground(row0, rows, depth, ids);
-        for (k, p) in self.opaque.iter().enumerate() {
-            self.visibility(p, k as u32, row0, rows, depth, ids, None);
+    /// Renders tile row `ty` into its band of rows of `ids` and `rgb`.
+    fn band(&self, ty: usize, ids: &mut [u32], rgb: &mut [u8]) {
+        let mut buf = TileBuffers {
+            depth: [0.0; TILE_PIXELS],
+            ids: [SKY; TILE_PIXELS],
+            ghost_depth: [0.0; TILE_PIXELS],
+            ghost_ids: [SKY; TILE_PIXELS],
+            light: [1.0; TILE_PIXELS],
+        };
+        for tx in 0..self.grid.cols {
+            let t = ty * self.grid.cols + tx;
+            let tile = self.grid.tile_rect(tx, ty);
+            self.tile(t, &tile, &mut buf, ids, rgb);
         }
-        ground_light.fill(1.0);
-        for s in self.shadows {
-            self.shadow(s, row0, rows, depth, ids, ground_light);
+    }
+
+    /// The four passes over one tile; `ids` and `rgb` hold the tile's band of rows.
+    fn tile(&self, t: usize, tile: &Rect, buf: &mut TileBuffers, ids: &mut [u32], rgb: &mut [u8]) {
+        self.init_ground(tile, &mut buf.depth, &mut buf.ids);
+        for &k in self.opaque_bins.tile(t) {
+            let p = &self.opaque[k as usize];
+            self.visibility(p, k, tile, &mut buf.depth, &mut buf.ids, None);
         }
-        let ghosts = !self.translucent.is_empty();
-        if ghosts {
-            ghost_ids.fill(SKY);
-            ghost_depth.fill(f64::INFINITY);
-            for (k, p) in self.translucent.iter().enumerate() {
-                self.visibility(
-                    p,
-                    k as u32,
-                    row0,
-                    rows,
-                    ghost_depth,
-                    ghost_ids,
-                    Some(&*depth),
+        let shadows = self.shadow_bins.tile(t);
+        if !shadows.is_empty() {
+            buf.light.fill(1.0);
+            for &s in shadows {
+                self.shadow(
+                    &self.shadows[s as usize],
+                    tile,
+                    &buf.depth,
+                    &buf.ids,
+                    &mut buf.light,
                 );
             }
         }
-        for jj in 0..rows {
-            let j = row0 + jj;
-            for i in 0..w {
-                let idx = jj * w + i;
+        let ghosts = self.translucent_bins.tile(t);
+        if !ghosts.is_empty() {
+            buf.ghost_ids.fill(SKY);
+            buf.ghost_depth.fill(f64::INFINITY);
+            for &k in ghosts {
+                let p = &self.translucent[k as usize];
+                self.visibility(
+                    p,
+                    k,
+                    tile,
+                    &mut buf.ghost_depth,
+                    &mut buf.ghost_ids,
+                    Some(&buf.depth),
+                );
+            }
+        }
+        let w = self.width;
+        let row0 = tile.y0 - tile.y0 % TILE;
+        for j in tile.y0..tile.y1 {
+            for i in tile.x0..tile.x1 {
+                let local = (j - tile.y0) * TILE + (i - tile.x0);
+                let id = buf.ids[local];
+                let light = if shadows.is_empty() {
+                    1.0
+                } else {
+                    buf.light[local]
+                };
                 let (d, dd) = self.ray(i, j);
-                let mut c =
-                    self.shade(ids[idx], self.opaque, depth[idx], &d, dd, ground_light[idx]);
-                if ghosts && ghost_ids[idx] != SKY {
-                    let g = &self.translucent[ghost_ids[idx] as usize];
+                let mut c = self.shade(id, self.opaque, buf.depth[local], &d, dd, light);
+                if !ghosts.is_empty() && buf.ghost_ids[local] != SKY {
+                    let g = &self.translucent[buf.ghost_ids[local] as usize];
                     let gc = self.shade(
-                        ghost_ids[idx],
+                        buf.ghost_ids[local],
                         self.translucent,
-                        ghost_depth[idx],
+                        buf.ghost_depth[local],
                         &d,
                         dd,
                         1.0,
@@ -578,32 +552,24 @@ impl Frame<'_> {
                         c[ch] = a * gc[ch] + (1.0 - a) * c[ch];
                     }
                 }
+                let idx = (j - row0) * w + i;
+                ids[idx] = id;
                 let px = &mut rgb[idx * 3..idx * 3 + 3];
                 for ch in 0..3 {
-                    px[ch] = (c[ch].clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+                    px[ch] = to_u8(c[ch]);
                 }
             }
         }
     }
 
-    /// Darkens the ground pixels of this band within a shadow's radius of its segment.
-    fn shadow(
-        &self,
-        s: &Shadow,
-        row0: usize,
-        rows: usize,
-        depth: &[f64],
-        ids: &[u32],
-        light: &mut [f64],
-    ) {
-        let j0 = s.rect.y0.max(row0);
-        let j1 = s.rect.y1.min(row0 + rows);
+    /// Darkens the tile's ground pixels within a shadow's radius of its segment.
+    fn shadow(&self, s: &Shadow, tile: &Rect, depth: &[f64], ids: &[u32], light: &mut [f64]) {
+        let r = clip(tile, &s.footprint.rect);
         let ab = s.b - s.a;
         let abab = ab.norm_squared().max(1e-300);
-        let w = self.width;
-        for j in j0..j1 {
-            for i in s.rect.x0..s.rect.x1 {
-                let idx = (j - row0) * w + i;
+        for j in r.y0..r.y1 {
+            for i in r.x0..r.x1 {
+                let idx = (j - tile.y0) * TILE + (i - tile.x0);
                 if ids[idx] != GROUND {
                     continue;
                 }
@@ -618,8 +584,7 @@ impl Frame<'_> {
         }
     }
 
-    fn init_ground(&self, row0: usize, rows: usize, depth: &mut [f64], ids: &mut [u32]) {
-        let w = self.width;
+    fn init_ground(&self, tile: &Rect, depth: &mut [f64], ids: &mut [u32]) {
         let Some(g) = &self.ground else {
             depth.fill(f64::INFINITY);
             ids.fill(SKY);
@@ -633,11 +598,11 @@ impl Frame<'_> {
             self.basis.right.dot(&n),
             self.basis.up.dot(&n),
         );
-        for jj in 0..rows {
-            let rowdn = fn_ + un * self.ys[row0 + jj];
-            for i in 0..w {
+        for j in tile.y0..tile.y1 {
+            let rowdn = fn_ + un * self.ys[j];
+            for i in tile.x0..tile.x1 {
                 let t = num / (rowdn + rn * self.xs[i]);
-                let idx = jj * w + i;
+                let idx = (j - tile.y0) * TILE + (i - tile.x0);
                 if t > NEAR && t.is_finite() {
                     depth[idx] = t;
                     ids[idx] = GROUND;
@@ -649,66 +614,48 @@ impl Frame<'_> {
         }
     }
 
-    /// Z-buffers primitive `p` (id `k`) over its rectangle within this band; with `limit`, only
+    /// Z-buffers primitive `p` (id `k`) over its rectangle within the tile; with `limit`, only
     /// where it is also in front of that (opaque) depth.
     fn visibility(
         &self,
         p: &Prepared,
         k: u32,
-        row0: usize,
-        rows: usize,
+        tile: &Rect,
         depth: &mut [f64],
         ids: &mut [u32],
         limit: Option<&[f64]>,
     ) {
-        let j0 = p.rect.y0.max(row0);
-        let j1 = p.rect.y1.min(row0 + rows);
-        if j0 >= j1 {
-            return;
-        }
+        let r = clip(tile, &p.footprint.rect);
         match &p.geom {
-            Geom::Sphere(g) => self.fill(&p.rect, j0, j1, row0, k, depth, ids, limit, |d, dd| {
-                g.hit(d, dd)
-            }),
-            Geom::Capsule(g) => self.fill(&p.rect, j0, j1, row0, k, depth, ids, limit, |d, dd| {
-                g.hit(d, dd)
-            }),
-            Geom::Cuboid(g) => self.fill(&p.rect, j0, j1, row0, k, depth, ids, limit, |d, dd| {
-                g.hit(d, dd)
-            }),
-            Geom::Cylinder(g) => self.fill(&p.rect, j0, j1, row0, k, depth, ids, limit, |d, dd| {
-                g.hit(d, dd)
-            }),
-            Geom::Cone(g) => self.fill(&p.rect, j0, j1, row0, k, depth, ids, limit, |d, dd| {
-                g.hit(d, dd)
-            }),
+            Geom::Sphere(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
+            Geom::Capsule(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
+            Geom::Cuboid(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
+            Geom::Cylinder(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
+            Geom::Cone(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
         }
     }
 
     #[inline(always)]
     fn fill(
         &self,
-        rect: &Rect,
-        j0: usize,
-        j1: usize,
-        row0: usize,
+        r: &Rect,
+        tile: &Rect,
         k: u32,
         depth: &mut [f64],
         ids: &mut [u32],
         limit: Option<&[f64]>,
         hit: impl Fn(&V, f64) -> f64,
     ) {
-        let w = self.width;
-        for j in j0..j1 {
+        let b = &self.basis;
+        for j in r.y0..r.y1 {
             let y = self.ys[j];
-            let b = &self.basis;
             let rowd = b.forward + b.up * y;
-            let base = (j - row0) * w;
-            for i in rect.x0..rect.x1 {
+            let base = (j - tile.y0) * TILE;
+            for i in r.x0..r.x1 {
                 let x = self.xs[i];
                 let d = rowd + b.right * x;
                 let t = hit(&d, 1.0 + x * x + y * y);
-                let idx = base + i;
+                let idx = base + i - tile.x0;
                 let front = match limit {
                     Some(l) => t < l[idx],
                     None => true,
@@ -723,6 +670,7 @@ impl Frame<'_> {
 
     /// The color of what pixel ray `d` meets at depth `t` (`id` into `prims`, or sky/ground).
     /// `ground_light` scales the ground's color (its contact shadows).
+    #[inline(always)]
     fn shade(&self, id: u32, prims: &[Prepared], t: f64, d: &V, dd: f64, ground_light: f64) -> Rgb {
         let l = &self.lighting;
         match id {
@@ -738,8 +686,8 @@ impl Frame<'_> {
                 let p = self.eye + d * t;
                 let rel = p - g.point;
                 let (e1, e2) = &self.ground_axes;
-                let u = (rel.dot(e1) / g.tile).floor() as i64;
-                let v = (rel.dot(e2) / g.tile).floor() as i64;
+                let u = floor_i64(rel.dot(e1) / g.tile);
+                let v = floor_i64(rel.dot(e2) / g.tile);
                 let base = self.ground_colors[((u + v) & 1) as usize];
                 let c = base.map(|x| x * ground_light);
                 let dist2 = t * t * dd;
@@ -791,4 +739,32 @@ fn plane_axes(n: &V) -> (V, V) {
     let helper = if n.x.abs() < 0.9 { V::x() } else { V::y() };
     let e1 = n.cross(&helper).normalize();
     (e1, n.cross(&e1))
+}
+
+/// The part of rectangle `r` inside `tile` (possibly empty).
+fn clip(tile: &Rect, r: &Rect) -> Rect {
+    Rect {
+        x0: r.x0.max(tile.x0),
+        x1: r.x1.min(tile.x1),
+        y0: r.y0.max(tile.y0),
+        y1: r.y1.min(tile.y1),
+    }
+}
+
+/// `floor(x)` as an integer without a libm call (x86-64's baseline has no rounding instruction);
+/// exact for |x| < 2^63, which a ground point inside the fog distance always is.
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let i = x as i64;
+    i - ((i as f64) > x) as i64
+}
+
+/// A channel in [0, 1] (NaN as 0) to a byte, rounding to nearest.
+#[inline(always)]
+fn to_u8(c: f64) -> u8 {
+    // Not clamp: clamp keeps NaN, and the unchecked cast below must never see one.
+    #[allow(clippy::manual_clamp)]
+    let v = c.max(0.0).min(1.0) * 255.0 + 0.5;
+    // SAFETY: v is in [0.5, 255.5], representable in u8 after truncation.
+    unsafe { v.to_int_unchecked::<u8>() }
 }

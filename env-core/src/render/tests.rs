@@ -184,6 +184,46 @@ fn culling_changes_no_pixel() {
     }
 }
 
+#[test]
+fn a_diagonal_limb_is_tested_only_in_the_tiles_along_it() {
+    // A thin capsule corner to corner: its bounding rectangle is the whole frame, its stadium a
+    // band a few tiles wide.
+    let cam = Camera::look_at(
+        Point3::new(0.0, 0.0, 3.0),
+        Point3::origin(),
+        Vector3::y(),
+        0.9,
+    )
+    .unwrap();
+    let mut s = Scene::new(Vector3::y());
+    s.ground = None;
+    s.capsule(
+        Point3::new(-1.2, -0.9, 0.0),
+        Point3::new(1.2, 0.9, 0.0),
+        0.03,
+        red(),
+    );
+    let (w, h) = (480, 480);
+    let mut culled = Renderer::new(w, h).unwrap();
+    let mut brute = Renderer::new(w, h).unwrap();
+    brute.set_culling(false);
+    let a = culled.render(&s, &cam).unwrap().to_vec();
+    assert_eq!(brute.render(&s, &cam).unwrap(), &a[..]);
+    let tiles = 30 * 30;
+    assert_eq!(brute.binned_pairs(), tiles);
+    // The band: about sqrt(2) * 30 tiles along the diagonal, times its width of ~3 tiles.
+    assert!(
+        culled.binned_pairs() < tiles / 4,
+        "{} of {tiles} tiles",
+        culled.binned_pairs()
+    );
+    let covered = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| culled.pixel_hit(x, y) == Some(PixelHit::Primitive(0)))
+        .count();
+    assert!(covered > 2000, "{covered}");
+}
+
 /// A translucent copy of the planar scene's upright parts, shifted forward.
 fn ghost(scene: &mut Scene, alpha: f64) {
     let m = Material::translucent([0.3, 0.9, 0.4], alpha);
