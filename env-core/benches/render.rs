@@ -49,13 +49,20 @@ fn planar_scene() -> Scene {
     s
 }
 
-/// A 16-capsule humanoid-like figure standing at `x` on top of a cylinder of radius `r`.
+/// A humanoid-like figure (14 capsules, 2 box feet) standing at `x` on top of a cylinder.
 fn figure(s: &mut Scene, x: f64, base: f64, lean: f64, m: Material) {
     let p = |dx: f64, y: f64, z: f64| Point3::new(x + dx + lean * y, base + y, z);
+    for side in [-1.0, 1.0] {
+        let foot = p(0.0, 0.025, 0.09 * side);
+        s.cuboid(
+            Isometry3::translation(foot.x, foot.y, foot.z),
+            Vector3::new(0.12, 0.025, 0.05),
+            m,
+        );
+    }
     let mut c = |a: Point3<f64>, b: Point3<f64>, radius: f64| s.capsule(a, b, radius, m);
     for side in [-1.0, 1.0] {
         let z = 0.09 * side;
-        c(p(0.05, 0.02, z), p(-0.08, 0.02, z), 0.04); // foot
         c(p(0.0, 0.05, z), p(0.0, 0.45, z), 0.05); // shin
         c(p(0.0, 0.47, z), p(0.0, 0.88, z), 0.065); // thigh
         c(p(0.0, 1.36, 0.19 * side), p(0.02, 1.08, 0.21 * side), 0.04); // upper arm

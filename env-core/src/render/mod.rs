@@ -36,7 +36,9 @@ pub use camera::{Camera, View, WorldFrame};
 pub use error::{RenderError, MAX_SIDE};
 pub use png::{encode_png, write_png};
 pub use renderer::{PixelHit, Renderer};
-pub use scene::{Ground, Lighting, Material, Primitive, Rgb, Scene, Shape};
+pub use scene::{
+    export_kind, Ground, Lighting, Material, Primitive, Rgb, Scene, Shape, EXPORT_ROW,
+};
 
 #[cfg(test)]
 mod tests;

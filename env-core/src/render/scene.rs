@@ -4,7 +4,7 @@
 //! An env keeps one [`Scene`], calls [`Scene::clear`] each frame and pushes its primitives again;
 //! the list keeps its capacity, so a frame allocates nothing once the scene has reached its size.
 
-use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use nalgebra::{Isometry3, Point3, Unit, UnitQuaternion, Vector3};
 
 /// Linear RGB in `[0, 1]` per channel.
 pub type Rgb = [f64; 3];
@@ -323,5 +323,166 @@ impl Scene {
             ));
         }
         Ok(())
+    }
+}
+
+/// Floats per primitive in [`Scene::export`]: the scene as plain data for viewers and recordings.
+pub const EXPORT_ROW: usize = 15;
+
+/// Primitive kinds in column 0 of an exported row.
+pub mod export_kind {
+    pub const SPHERE: f64 = 0.0;
+    pub const CAPSULE: f64 = 1.0;
+    pub const CUBOID: f64 = 2.0;
+    pub const CYLINDER: f64 = 3.0;
+    pub const ARROW: f64 = 4.0;
+}
+
+impl Primitive {
+    /// One row `[kind, x, y, z, qw, qx, qy, qz, s0, s1, s2, r, g, b, alpha]`: a pose (position and
+    /// unit quaternion, world frame) and sizes in the pose's frame, rapier's axis conventions:
+    ///
+    /// | kind | position | local y axis | s0, s1, s2 |
+    /// |---|---|---|---|
+    /// | 0 sphere | centre | — (identity) | radius, 0, 0 |
+    /// | 1 capsule | segment midpoint | along `a → b` | radius, half segment length, 0 |
+    /// | 2 cuboid | centre | pose | half extents |
+    /// | 3 cylinder | centre | the axis | radius, half length, stripes |
+    /// | 4 arrow | tail `from` | towards the tip | shaft radius, length, 0 |
+    pub fn export_row(&self) -> [f64; EXPORT_ROW] {
+        use export_kind::*;
+        let (kind, p, q, s) = match &self.shape {
+            Shape::Sphere { center, radius } => (
+                SPHERE,
+                *center,
+                UnitQuaternion::identity(),
+                [*radius, 0.0, 0.0],
+            ),
+            Shape::Capsule { a, b, radius } => (
+                CAPSULE,
+                nalgebra::center(a, b),
+                y_towards(&(b - a)),
+                [*radius, 0.5 * (b - a).norm(), 0.0],
+            ),
+            Shape::Cuboid { pose, half_extents } => (
+                CUBOID,
+                pose.translation.vector.into(),
+                pose.rotation,
+                [half_extents.x, half_extents.y, half_extents.z],
+            ),
+            Shape::Cylinder {
+                pose,
+                radius,
+                half_length,
+                stripes,
+            } => (
+                CYLINDER,
+                pose.translation.vector.into(),
+                pose.rotation,
+                [*radius, *half_length, *stripes as f64],
+            ),
+            Shape::Arrow { from, to, radius } => (
+                ARROW,
+                *from,
+                y_towards(&(to - from)),
+                [*radius, (to - from).norm(), 0.0],
+            ),
+        };
+        let m = &self.material;
+        [
+            kind, p.x, p.y, p.z, q.w, q.i, q.j, q.k, s[0], s[1], s[2], m.rgb[0], m.rgb[1],
+            m.rgb[2], m.alpha,
+        ]
+    }
+}
+
+/// The rotation taking local y to `dir` (identity for a zero direction).
+fn y_towards(dir: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::y(), dir).unwrap_or_else(|| {
+        if dir.y < 0.0 {
+            // Antiparallel: any half turn about an axis normal to y.
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        } else {
+            UnitQuaternion::identity()
+        }
+    })
+}
+
+impl Scene {
+    /// Appends one [`Primitive::export_row`] per primitive to `out` (row-major, `EXPORT_ROW`
+    /// floats each), in scene order.
+    pub fn export(&self, out: &mut Vec<f64>) {
+        out.reserve(self.primitives.len() * EXPORT_ROW);
+        for p in &self.primitives {
+            out.extend_from_slice(&p.export_row());
+        }
+    }
+}
+
+impl Primitive {
+    /// The primitive an [`Primitive::export_row`] describes (a recorded episode played back); the
+    /// error names the row's bad column.
+    pub fn from_row(row: &[f64]) -> Result<Primitive, crate::render::RenderError> {
+        use crate::render::RenderError;
+        use export_kind::*;
+        if row.len() != EXPORT_ROW {
+            return Err(RenderError::param(
+                "row",
+                format!("must have {EXPORT_ROW} floats, got {}", row.len()),
+            ));
+        }
+        if !row.iter().all(|v| v.is_finite()) {
+            return Err(RenderError::param("row", "must be finite"));
+        }
+        let p = Point3::new(row[1], row[2], row[3]);
+        let q = nalgebra::Quaternion::new(row[4], row[5], row[6], row[7]);
+        if (q.norm() - 1.0).abs() > 1e-6 {
+            return Err(RenderError::param(
+                "row[4..8]",
+                format!("must be a unit quaternion (w, x, y, z), norm {}", q.norm()),
+            ));
+        }
+        let q = UnitQuaternion::from_quaternion(q);
+        let pose = Isometry3::from_parts(p.coords.into(), q);
+        let axis = q * Vector3::new(0.0, row[9], 0.0);
+        let shape = match row[0] {
+            SPHERE => Shape::Sphere {
+                center: p,
+                radius: row[8],
+            },
+            CAPSULE => Shape::Capsule {
+                a: p - axis,
+                b: p + axis,
+                radius: row[8],
+            },
+            CUBOID => Shape::Cuboid {
+                pose,
+                half_extents: Vector3::new(row[8], row[9], row[10]),
+            },
+            CYLINDER => Shape::Cylinder {
+                pose,
+                radius: row[8],
+                half_length: row[9],
+                stripes: row[10].clamp(0.0, u32::MAX as f64) as u32,
+            },
+            ARROW => Shape::Arrow {
+                from: p,
+                to: p + axis,
+                radius: row[8],
+            },
+            k => {
+                return Err(RenderError::param(
+                    "row[0]",
+                    format!("must be a primitive kind 0..=4, got {k}"),
+                ))
+            }
+        };
+        Ok(Primitive {
+            shape,
+            material: Material {
+                rgb: [row[11], row[12], row[13]],
+                alpha: row[14],
+            },
+        })
     }
 }

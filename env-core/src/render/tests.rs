@@ -591,3 +591,85 @@ fn contact_shadows_darken_the_ground_around_the_light_projection() {
         "full {full}, darkened {darkened}"
     );
 }
+
+#[test]
+fn exported_rows_rebuild_the_primitives() {
+    use nalgebra::Quaternion;
+    let mut s = planar_scene(0.3);
+    let (a, b) = (Point3::new(0.3, 0.4, -0.2), Point3::new(0.9, 1.3, 0.4));
+    s.capsule(a, b, 0.05, red());
+    s.arrow(b, a, 0.02, Material::translucent([0.1, 0.2, 0.3], 0.5));
+    s.capsule(a, a + Vector3::new(0.0, -1.0, 0.0), 0.05, red());
+    let mut rows = Vec::new();
+    s.export(&mut rows);
+    assert_eq!(rows.len(), s.primitives.len() * EXPORT_ROW);
+    let row = |k: usize| &rows[k * EXPORT_ROW..(k + 1) * EXPORT_ROW];
+    let pose = |r: &[f64]| {
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(r[4], r[5], r[6], r[7]));
+        (Point3::new(r[1], r[2], r[3]), q)
+    };
+    // The capsule: its end points are the position ± half length along the local y axis.
+    let r = row(4);
+    assert_eq!(r[0], export_kind::CAPSULE);
+    let (p, q) = pose(r);
+    let half = q * Vector3::new(0.0, r[9], 0.0);
+    assert!((p - half - a).norm() < 1e-12 && (p + half - b).norm() < 1e-12);
+    assert_eq!(r[8], 0.05);
+    // The arrow: the tail plus its length along local y is the tip; the material follows.
+    let r = row(5);
+    assert_eq!(r[0], export_kind::ARROW);
+    let (p, q) = pose(r);
+    assert!((p + q * Vector3::new(0.0, r[9], 0.0) - a).norm() < 1e-12);
+    assert_eq!(&r[11..], &[0.1, 0.2, 0.3, 0.5]);
+    // Straight down (antiparallel to y) still gets a rotation.
+    let (p, q) = pose(row(6));
+    assert!(
+        (p + q * Vector3::new(0.0, 0.5, 0.0) - (a - Vector3::new(0.0, 1.0, 0.0))).norm() < 1e-12
+    );
+    // The cylinder keeps its pose and stripe count.
+    let r = row(0);
+    let Shape::Cylinder { pose: c, .. } = s.primitives[0].shape else {
+        unreachable!()
+    };
+    assert_eq!(r[0], export_kind::CYLINDER);
+    assert!((pose(r).1.angle_to(&c.rotation)) < 1e-12 && r[10] == 8.0);
+}
+
+#[test]
+fn a_scene_rebuilt_from_its_rows_renders_the_same_frame() {
+    let mut s = planar_scene(0.3);
+    ghost(&mut s, 0.4);
+    s.arrow(
+        Point3::new(-0.8, 1.2, 0.0),
+        Point3::new(-0.1, 1.2, 0.1),
+        0.02,
+        red(),
+    );
+    let mut rows = Vec::new();
+    s.export(&mut rows);
+    let mut back = Scene::new(Vector3::y());
+    for row in rows.chunks(EXPORT_ROW) {
+        let p = Primitive::from_row(row).unwrap();
+        back.push(p.shape, p.material);
+    }
+    let cam = Camera::three_quarter(Point3::new(0.0, 0.7, 0.0), 3.0, &WorldFrame::y_up()).unwrap();
+    let mut r = Renderer::new(W, H).unwrap();
+    let a = r.render(&s, &cam).unwrap().to_vec();
+    let b = r.render(&back, &cam).unwrap();
+    // Poses go through a quaternion and back: a few pixels on silhouettes may flip, no more.
+    let differ = a.chunks(3).zip(b.chunks(3)).filter(|(x, y)| x != y).count();
+    assert!(differ < 10, "{differ} pixels differ");
+    let mut bad = rows[..EXPORT_ROW].to_vec();
+    bad[0] = 7.0;
+    assert!(Primitive::from_row(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("row[0]"));
+    bad[0] = 0.0;
+    bad[4] = 2.0;
+    assert!(Primitive::from_row(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("unit quaternion"));
+    assert!(Primitive::from_row(&bad[..3]).is_err());
+}
