@@ -8,15 +8,16 @@ PY := $(VENV)/bin/python
 export PYO3_PYTHON := $(abspath $(PY))
 export VIRTUAL_ENV := $(abspath $(VENV))
 
-.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust bench-dynamics clean
+.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust bench-dynamics clean browser
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip "maturin>=1.7,<2"
 
-# maturin installs the package with its test extra (the reference packages: scipy, pin, mujoco, ...).
+# maturin installs the package with its test extra (the reference packages: scipy, pin, mujoco, ...)
+# and the viewer extra (viser), which the viewer tests drive.
 develop: | $(PY)
-	$(VENV)/bin/maturin develop --release --quiet --extras test
+	$(VENV)/bin/maturin develop --release --quiet --extras test,viewer
 	$(PY) -c "import geta._native"
 
 demo: develop
@@ -34,7 +35,19 @@ lint: develop
 py-test: develop
 	$(PY) -m pytest -q
 
-test: develop rust-test lint py-test
+test: develop browser rust-test lint py-test
+
+# Debian's headless Chromium for the viewer's end-to-end test (py/tests/test_viewer.py), which skips
+# with a reason where it is missing; so this target never fails.
+browser:
+	@if command -v chromium >/dev/null 2>&1; then \
+		echo "browser: $$(command -v chromium)"; \
+	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null) \
+			|| echo "browser: apt-get could not install chromium; the viewer screenshot test will skip"; \
+	else \
+		echo "browser: no apt-get (or not root); the viewer screenshot test will skip"; \
+	fi
 
 fmt:
 	cargo fmt --all

@@ -7,7 +7,18 @@ from geta import baselines, control, mocap, model
 from geta._native import __version__
 from geta._registration import register_envs
 from geta.evaluation import Evaluation, evaluate
+from geta.replay import RecordEpisode, replay
 
 register_envs()
 
-__all__ = ["Evaluation", "__version__", "baselines", "control", "evaluate", "mocap", "model"]
+__all__ = [
+    "Evaluation",
+    "RecordEpisode",
+    "__version__",
+    "baselines",
+    "control",
+    "evaluate",
+    "mocap",
+    "model",
+    "replay",
+]

@@ -2,12 +2,19 @@
 
 use crate::convert::{env_error, kwargs_to_config};
 use env_core::env::Env;
-use env_core::render::{RenderError, Renderer, Scene, View};
-use nalgebra::Vector3;
-use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1, ToPyArray};
+use env_core::render::{
+    Camera, Primitive, RenderError, Renderer, Scene, View, WorldFrame, EXPORT_ROW,
+};
+use nalgebra::{Point3, Vector3};
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, ToPyArray,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+/// Exported primitive rows `(n, 15)` and the camera target `(3,)`.
+type SceneRows<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
 #[pyclass(name = "Env", module = "geta._native")]
 pub struct PyEnv {
@@ -65,6 +72,12 @@ impl PyEnv {
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.spec().dt
+    }
+
+    /// Distance of the env's tracking camera from its target (m).
+    #[getter]
+    fn camera_distance(&self) -> f64 {
+        self.inner.spec().camera_distance
     }
 
     #[getter]
@@ -132,6 +145,21 @@ impl PyEnv {
         PyArray1::from_slice(py, frame).reshape([height, width, 3])
     }
 
+    /// The current state as plain data, what `render` would draw: an `(n, 15)` float64 array of
+    /// primitives (rows of `env_core::render::Primitive::export_row`) and the point the camera
+    /// tracks, shape `(3,)`.
+    fn scene<'py>(&self, py: Python<'py>) -> PyResult<SceneRows<'py>> {
+        let mut scene = Scene::new(Vector3::z());
+        let target = self.inner.draw(&mut scene);
+        let mut rows = Vec::new();
+        scene.export(&mut rows);
+        let n = scene.primitives.len();
+        Ok((
+            PyArray1::from_vec(py, rows).reshape([n, EXPORT_ROW])?,
+            PyArray1::from_slice(py, target.coords.as_slice()),
+        ))
+    }
+
     /// The info terms of the last step, as a dict of floats (`diverged` as a bool).
     fn info<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.inner.info(&mut self.info);
@@ -147,8 +175,51 @@ impl PyEnv {
     }
 }
 
+/// Renders exported primitive rows (an `(n, 15)` array, e.g. one step of a recorded episode) from
+/// the camera preset `camera` at `distance` from `target`, in a z-up world.
+#[pyfunction]
+#[pyo3(signature = (rows, target, width=480, height=480, camera="side", distance=4.5))]
+fn render_rows<'py>(
+    py: Python<'py>,
+    rows: PyReadonlyArray2<'py, f64>,
+    target: [f64; 3],
+    width: usize,
+    height: usize,
+    camera: &str,
+    distance: f64,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    let render_error = |e: RenderError| PyValueError::new_err(e.to_string());
+    let rows = rows.as_array();
+    let shape = rows.shape();
+    if shape[1] != EXPORT_ROW {
+        return Err(PyValueError::new_err(format!(
+            "rows must have shape (n, {EXPORT_ROW}), got {shape:?}"
+        )));
+    }
+    let mut scene = Scene::new(Vector3::z());
+    for (i, row) in rows.outer_iter().enumerate() {
+        let row: Vec<f64> = row.iter().copied().collect();
+        if row[0] < 0.0 {
+            continue; // padding of a recording whose steps have fewer primitives
+        }
+        let p = Primitive::from_row(&row)
+            .map_err(|e| PyValueError::new_err(format!("rows[{i}]: {e}")))?;
+        scene.push(p.shape, p.material);
+    }
+    let view = View::parse(camera).map_err(render_error)?;
+    let cam = Camera::preset(view, Point3::from(target), distance, &WorldFrame::z_up())
+        .map_err(render_error)?;
+    let mut renderer = Renderer::new(width, height).map_err(render_error)?;
+    let frame = py
+        .detach(|| renderer.render(&scene, &cam).map(|f| f.to_vec()))
+        .map_err(render_error)?;
+    PyArray1::from_vec(py, frame).reshape([height, width, 3])
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyEnv>()?;
+    m.add_function(wrap_pyfunction!(render_rows, m)?)?;
+    m.add("EXPORT_ROW", EXPORT_ROW)?;
     m.add("ENV_IDS", env_core::envs::ENV_IDS.to_vec())?;
     Ok(())
 }

@@ -20,7 +20,7 @@ class GetaEnv(gymnasium.Env, EzPickle):
     """
 
     env_id: str
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"]}
 
     def __init__(
         self,
@@ -28,9 +28,18 @@ class GetaEnv(gymnasium.Env, EzPickle):
         width: int = 480,
         height: int = 480,
         camera: str | None = None,
+        viewer_port: int = 8080,
         **kwargs: Any,
     ):
-        EzPickle.__init__(self, render_mode=render_mode, width=width, height=height, camera=camera, **kwargs)
+        EzPickle.__init__(
+            self,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera=camera,
+            viewer_port=viewer_port,
+            **kwargs,
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes'] + [None]}, got {render_mode!r}"
@@ -45,7 +54,13 @@ class GetaEnv(gymnasium.Env, EzPickle):
         self.dt = self._env.dt
         # One frame per control step, so RecordVideo writes real-time videos.
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
-        if render_mode is not None:
+        self.viewer = None
+        if render_mode == "human":
+            from geta.viewer import Viewer
+
+            # The browser viewer (``self.viewer.url``); steps are paced to real time.
+            self.viewer = Viewer(port=viewer_port, title=self.env_id)
+        elif render_mode is not None:
             self.render()  # fail now, not in the middle of an episode, on a bad width/height/camera
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -56,21 +71,44 @@ class GetaEnv(gymnasium.Env, EzPickle):
             seed = int(self.np_random.integers(2**63))
         self._seeded = True
         obs = self._env.reset(seed)
-        return obs, self._env.info()
+        info = self._env.info()
+        if self.viewer is not None:
+            self.viewer.reset_history()
+            self.viewer.show(*self._scene_and(info))
+        return obs, info
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
         obs, reward, terminated, truncated = self._env.step(np.ascontiguousarray(action))
-        return obs, reward, terminated, truncated, self._env.info()
+        info = self._env.info()
+        if self.viewer is not None:
+            self.viewer.show(*self._scene_and(info))
+            self.viewer.tick(self.dt)
+        return obs, reward, terminated, truncated, info
 
     def render(self):
         """An ``(height, width, 3)`` uint8 frame (``render_mode="rgb_array"``), drawn on the CPU in Rust.
 
-        ``camera`` is ``"side"``, ``"front"`` or ``"three_quarter"``; it tracks the robot.
+        ``camera`` is ``"side"``, ``"front"`` or ``"three_quarter"``; it tracks the robot. With
+        ``render_mode="human"`` the browser viewer at ``self.viewer.url`` (``viewer_port``) shows the
+        rollout live; ``step`` and ``reset`` update it and pace the rollout to real time.
         """
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
+        if self.render_mode == "human":
+            self.viewer.show(*self._scene_and(self._env.info()))
+            return None
         return self._env.render(self.width, self.height, self.camera)
+
+    def _scene_and(self, info):
+        rows, target = self._env.scene()
+        return rows, info, None, target
+
+    def close(self):
+        if self.viewer is not None:
+            self.viewer.close()
+            self.viewer = None
+        super().close()
