@@ -1,12 +1,17 @@
-//! A batch of envs stepped in parallel on a rayon pool, writing into caller-owned arrays.
+//! A batch of envs stepped in parallel on a persistent worker pool, writing into caller-owned arrays.
 //!
 //! Each env owns its random stream and is stepped by exactly one thread per call, so results are
 //! bit-identical at any thread count. Env `i` of a batch reset with seed `s` gets seed `s + i`, as
-//! gymnasium's own vector envs do.
+//! gymnasium's own vector envs do. One batched step costs one hand-off to the pool (see [`pool`]),
+//! and each thread steps a contiguous range of envs.
+
+mod pool;
 
 use crate::env::{ConfigValue, Env, EnvError};
 use crate::envs::make;
-use rayon::prelude::*;
+use pool::{Rows, WorkerPool};
+use std::ops::Range;
+use std::sync::Mutex;
 
 /// What happens to an env whose episode ended (gymnasium's `AutoresetMode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,27 +62,6 @@ struct Slot {
     /// The episode ended on the previous step (NextStep resets it now; Disabled refuses to step it).
     ended: bool,
 }
-
-/// One env's slot, action row and output rows, as the batch iterators zip them.
-type StepRow<'a> = (
-    (
-        (
-            (
-                (
-                    (
-                        (((&'a mut Slot, &'a [f64]), &'a mut [f32]), &'a mut [f64]),
-                        &'a mut [f32],
-                    ),
-                    &'a mut [f64],
-                ),
-                &'a mut f64,
-            ),
-            &'a mut bool,
-        ),
-        &'a mut bool,
-    ),
-    &'a mut bool,
-);
 
 /// The output rows of one env.
 struct Out<'a> {
@@ -141,15 +125,68 @@ fn step_slot(
     Ok(())
 }
 
+/// How a batched reset seeds its envs.
+#[derive(Clone, Copy, Debug)]
+pub enum Seeds<'a> {
+    /// Every env continues its own random stream.
+    Continue,
+    /// Env `i` is seeded with `s + i` (wrapping), as gymnasium's `SyncVectorEnv` does.
+    Offset(u64),
+    /// One seed (or `None`: continue) per env.
+    Each(&'a [Option<u64>]),
+}
+
+impl Seeds<'_> {
+    fn of(&self, i: usize) -> Option<u64> {
+        match self {
+            Seeds::Continue => None,
+            Seeds::Offset(s) => Some(s.wrapping_add(i as u64)),
+            Seeds::Each(seeds) => seeds[i],
+        }
+    }
+}
+
 pub struct VectorEnv {
     slots: Vec<Slot>,
-    pool: rayon::ThreadPool,
+    pool: WorkerPool,
     mode: AutoresetMode,
     max_episode_steps: Option<usize>,
     obs_dim: usize,
     action_dim: usize,
     info_dim: usize,
     reset_once: bool,
+}
+
+/// Keeps the error of the lowest env index, so that the error reported does not depend on which
+/// thread got there first.
+fn keep_first(slot: &Mutex<Option<(usize, EnvError)>>, i: usize, e: EnvError) {
+    let mut first = slot.lock().unwrap_or_else(|p| p.into_inner());
+    if first.as_ref().is_none_or(|(j, _)| i < *j) {
+        *first = Some((i, e));
+    }
+}
+
+fn into_result(first: Mutex<Option<(usize, EnvError)>>) -> Result<(), EnvError> {
+    match first.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        Some((_, e)) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// `data` as `rows` rows of `width`, or an error naming the buffer.
+fn rows<'a, T>(
+    name: &str,
+    data: &'a mut [T],
+    rows: usize,
+    width: usize,
+) -> Result<Rows<'a, T>, EnvError> {
+    let len = data.len();
+    Rows::new(data, rows, width).ok_or_else(|| {
+        EnvError::config(
+            name,
+            format!("must hold {rows} x {width} values, got {len}"),
+        )
+    })
 }
 
 impl VectorEnv {
@@ -194,12 +231,12 @@ impl VectorEnv {
         let spec = slots[0].env.spec();
         let (obs_dim, action_dim, info_dim) =
             (spec.obs_dim(), spec.action_dim, spec.info_keys.len());
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(num_threads)
-            .build()
-            .map_err(|e| {
-                EnvError::config("num_threads", format!("cannot start the thread pool: {e}"))
-            })?;
+        let pool = WorkerPool::new(num_threads).map_err(|e| {
+            EnvError::config(
+                "num_threads",
+                format!("cannot start the worker threads: {e}"),
+            )
+        })?;
         Ok(VectorEnv {
             slots,
             pool,
@@ -221,13 +258,38 @@ impl VectorEnv {
     }
 
     pub fn num_threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.pool.threads()
+    }
+
+    pub fn autoreset_mode(&self) -> AutoresetMode {
+        self.mode
+    }
+
+    pub fn max_episode_steps(&self) -> Option<usize> {
+        self.max_episode_steps
+    }
+
+    /// Changes the time limit; it applies from the next step on, to the running episodes too.
+    pub fn set_max_episode_steps(&mut self, limit: Option<usize>) -> Result<(), EnvError> {
+        if limit == Some(0) {
+            return Err(EnvError::config(
+                "max_episode_steps",
+                "must be >= 1 or None, got 0",
+            ));
+        }
+        self.max_episode_steps = limit;
+        Ok(())
+    }
+
+    /// Steps taken in each env's current episode (gymnasium's `TimeLimit._elapsed_steps`).
+    pub fn elapsed_steps(&self) -> impl ExactSizeIterator<Item = usize> + '_ {
+        self.slots.iter().map(|s| s.elapsed)
     }
 
     /// Resets every env (or those where `mask` is true), writing their observations and infos.
     pub fn reset(
         &mut self,
-        seed: Option<u64>,
+        seeds: Seeds<'_>,
         mask: Option<&[bool]>,
         obs: &mut [f32],
         info: &mut [f64],
@@ -241,25 +303,42 @@ impl VectorEnv {
                 ));
             }
         }
+        if let Seeds::Each(s) = seeds {
+            if s.len() != n {
+                return Err(EnvError::config(
+                    "seed",
+                    format!(
+                        "a list of seeds must have num_envs = {n} entries, got {}",
+                        s.len()
+                    ),
+                ));
+            }
+        }
         let (od, id) = (self.obs_dim, self.info_dim);
-        self.pool.install(|| {
-            self.slots
-                .par_iter_mut()
-                .zip(obs.par_chunks_mut(od))
-                .zip(info.par_chunks_mut(id))
-                .enumerate()
-                .try_for_each(|(i, ((slot, o), inf))| {
-                    if mask.is_some_and(|m| !m[i]) {
-                        return Ok(());
-                    }
-                    slot.env.reset(seed.map(|s| s.wrapping_add(i as u64)))?;
-                    slot.elapsed = 0;
-                    slot.ended = false;
-                    slot.env.observe(o);
-                    slot.env.info(inf);
-                    Ok(())
-                })
-        })?;
+        let slots = rows("envs", &mut self.slots, n, 1)?;
+        let (obs, info) = (rows("obs", obs, n, od)?, rows("info", info, n, id)?);
+        let first = Mutex::new(None);
+        self.pool.run(n, &|r: Range<usize>| {
+            let start = r.start;
+            // SAFETY: the ranges of one `run` are disjoint.
+            let (slots, obs, info) =
+                unsafe { (slots.get(r.clone()), obs.get(r.clone()), info.get(r)) };
+            for (k, slot) in slots.iter_mut().enumerate() {
+                let i = start + k;
+                if mask.is_some_and(|m| !m[i]) {
+                    continue;
+                }
+                if let Err(e) = slot.env.reset(seeds.of(i)) {
+                    keep_first(&first, i, e);
+                    continue;
+                }
+                slot.elapsed = 0;
+                slot.ended = false;
+                slot.env.observe(&mut obs[k * od..(k + 1) * od]);
+                slot.env.info(&mut info[k * id..(k + 1) * id]);
+            }
+        });
+        into_result(first)?;
         self.reset_once = true;
         Ok(())
     }
@@ -298,55 +377,52 @@ impl VectorEnv {
                 ));
             }
         }
+        let slots = rows("envs", &mut self.slots, n, 1)?;
+        let o = rows("obs", out.obs, n, od)?;
+        let inf = rows("info", out.info, n, id)?;
+        let fo = rows("final_obs", out.final_obs, n, od)?;
+        let fi = rows("final_info", out.final_info, n, id)?;
+        let r = rows("rewards", out.rewards, n, 1)?;
+        let te = rows("terminated", out.terminated, n, 1)?;
+        let tr = rows("truncated", out.truncated, n, 1)?;
+        let hf = rows("has_final", out.has_final, n, 1)?;
         let (mode, limit) = (self.mode, self.max_episode_steps);
-        let step = |(((((((((slot, a), o), inf), fo), fi), r), te), tr), hf): StepRow<'_>| {
-            step_slot(
-                slot,
-                mode,
-                limit,
-                a,
-                Out {
-                    o,
-                    inf,
-                    fo,
-                    fi,
-                    r,
-                    te,
-                    tr,
-                    hf,
-                },
-            )
-        };
-        if self.pool.current_num_threads() == 1 {
-            // One thread: stay on the caller's thread; a pool hand-off costs ~0.1 ms per call here.
-            self.slots
-                .iter_mut()
-                .zip(actions.chunks(ad))
-                .zip(out.obs.chunks_mut(od))
-                .zip(out.info.chunks_mut(id))
-                .zip(out.final_obs.chunks_mut(od))
-                .zip(out.final_info.chunks_mut(id))
-                .zip(out.rewards.iter_mut())
-                .zip(out.terminated.iter_mut())
-                .zip(out.truncated.iter_mut())
-                .zip(out.has_final.iter_mut())
-                .try_for_each(step)
-        } else {
-            self.pool.install(|| {
-                self.slots
-                    .par_iter_mut()
-                    .zip(actions.par_chunks(ad))
-                    .zip(out.obs.par_chunks_mut(od))
-                    .zip(out.info.par_chunks_mut(id))
-                    .zip(out.final_obs.par_chunks_mut(od))
-                    .zip(out.final_info.par_chunks_mut(id))
-                    .zip(out.rewards.par_iter_mut())
-                    .zip(out.terminated.par_iter_mut())
-                    .zip(out.truncated.par_iter_mut())
-                    .zip(out.has_final.par_iter_mut())
-                    .try_for_each(step)
-            })
-        }
+        let first = Mutex::new(None);
+        self.pool.run(n, &|range: Range<usize>| {
+            let start = range.start;
+            // SAFETY: the ranges of one `run` are disjoint.
+            let (slots, o, inf, fo, fi, r, te, tr, hf) = unsafe {
+                (
+                    slots.get(range.clone()),
+                    o.get(range.clone()),
+                    inf.get(range.clone()),
+                    fo.get(range.clone()),
+                    fi.get(range.clone()),
+                    r.get(range.clone()),
+                    te.get(range.clone()),
+                    tr.get(range.clone()),
+                    hf.get(range),
+                )
+            };
+            for (k, slot) in slots.iter_mut().enumerate() {
+                let i = start + k;
+                let (ob, ib) = (k * od..(k + 1) * od, k * id..(k + 1) * id);
+                let rows = Out {
+                    o: &mut o[ob.clone()],
+                    inf: &mut inf[ib.clone()],
+                    fo: &mut fo[ob],
+                    fi: &mut fi[ib],
+                    r: &mut r[k],
+                    te: &mut te[k],
+                    tr: &mut tr[k],
+                    hf: &mut hf[k],
+                };
+                if let Err(e) = step_slot(slot, mode, limit, &actions[i * ad..(i + 1) * ad], rows) {
+                    keep_first(&first, i, e);
+                }
+            }
+        });
+        into_result(first)
     }
 }
 
@@ -364,7 +440,8 @@ mod tests {
         let (mut fo, mut fi) = (vec![0.0; n * od], vec![0.0; n * id]);
         let (mut r, mut te, mut tr, mut hf) =
             (vec![0.0; n], vec![false; n], vec![false; n], vec![false; n]);
-        v.reset(Some(5), None, &mut obs, &mut info).unwrap();
+        v.reset(Seeds::Offset(5), None, &mut obs, &mut info)
+            .unwrap();
         let mut trace = obs.clone();
         for k in 0..400 {
             let actions: Vec<f64> = (0..n * 2)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import importlib
 
 import gymnasium
@@ -18,13 +19,15 @@ def env_class(env_id: str) -> type:
     return getattr(importlib.import_module(module), name)
 
 
+def make_vector(env_id: str, num_envs: int = 1, **kwargs):
+    from geta.vector import GetaVectorEnv
+
+    return GetaVectorEnv(env_id, num_envs, **kwargs)
+
+
 def _vector_entry_point(env_id: str):
-    def make_vector(num_envs: int = 1, **kwargs):
-        from geta.vector import GetaVectorEnv
-
-        return GetaVectorEnv(env_id, num_envs, **kwargs)
-
-    return make_vector
+    # A partial of a module-level function, so that specs (and the vector envs holding them) pickle.
+    return functools.partial(make_vector, env_id)
 
 
 def register_envs() -> None:

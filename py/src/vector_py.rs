@@ -2,7 +2,7 @@
 //! into numpy arrays allocated once.
 
 use crate::convert::{env_error, kwargs_to_config};
-use env_core::vector::{AutoresetMode, StepBuffers, VectorEnv};
+use env_core::vector::{AutoresetMode, Seeds, StepBuffers, VectorEnv};
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
@@ -108,13 +108,50 @@ impl PyVectorEnv {
         )
     }
 
-    #[pyo3(signature = (seed=None, mask=None))]
+    #[getter]
+    fn max_episode_steps(&self) -> Option<usize> {
+        self.inner.max_episode_steps()
+    }
+
+    #[setter]
+    fn set_max_episode_steps(&mut self, limit: Option<i64>) -> PyResult<()> {
+        let limit = limit
+            .map(|v| {
+                usize::try_from(v).map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "max_episode_steps must be a positive integer or None, got {v}"
+                    ))
+                })
+            })
+            .transpose()?;
+        self.inner.set_max_episode_steps(limit).map_err(env_error)
+    }
+
+    /// Steps taken in each env's current episode.
+    fn elapsed_steps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_iter(py, self.inner.elapsed_steps().map(|k| k as u64))
+    }
+
+    /// Resets the batch (the envs where `mask` is true): env `i` gets `seed + i`, or `seeds[i]`
+    /// (`None` entries continue their stream); with neither, every env continues its stream.
+    #[pyo3(signature = (seed=None, mask=None, seeds=None))]
     fn reset(
         &mut self,
         py: Python<'_>,
         seed: Option<u64>,
         mask: Option<PyReadonlyArray1<'_, bool>>,
+        seeds: Option<Vec<Option<u64>>>,
     ) -> PyResult<()> {
+        let seeds = match (seed, seeds.as_deref()) {
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "pass either seed (env i gets seed + i) or seeds (one per env), not both",
+                ))
+            }
+            (Some(s), None) => Seeds::Offset(s),
+            (None, Some(each)) => Seeds::Each(each),
+            (None, None) => Seeds::Continue,
+        };
         let mask = mask
             .as_ref()
             .map(|m| m.as_slice())
@@ -127,7 +164,7 @@ impl PyVectorEnv {
             info.as_slice_mut().map_err(|_| not_contiguous("info"))?,
         );
         let inner = &mut self.inner;
-        py.detach(|| inner.reset(seed, mask, obs, info))
+        py.detach(|| inner.reset(seeds, mask, obs, info))
             .map_err(env_error)
     }
 

@@ -5,6 +5,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import geta  # noqa: F401
@@ -25,13 +26,17 @@ def actions_for(space, k):
     return (0.4 * np.sin(0.37 * k + np.arange(n * d).reshape(n, d))).astype(np.float32)
 
 
-def run(env, steps=400, seed=3):
+def run(env, steps=400, seed=3, infos=None):
     obs, info = env.reset(seed=seed)
     trace = [(obs.copy(), None, None, None)]
     finals = []
+    if infos is not None:
+        infos.append(info)
     for k in range(steps):
         obs, rew, term, trunc, info = env.step(actions_for(env.action_space, k))
         trace.append((obs.copy(), rew.copy(), term.copy(), trunc.copy()))
+        if infos is not None:
+            infos.append(info)
         if "final_obs" in info:
             finals.append((k, info["_final_obs"].copy(), np.stack(info["final_obs"][info["_final_obs"]])))
     return trace, finals
@@ -62,8 +67,12 @@ def test_vector_env_equals_sync_vector_env_of_single_envs(env_id, kwargs, mode):
     ref = SyncVectorEnv(
         [lambda: gym.make(env_id, max_episode_steps=LIMIT, **kwargs) for _ in range(n)], autoreset_mode=mode
     )
-    (t1, f1), (t2, f2) = run(ours), run(ref)
+    i1, i2 = [], []
+    (t1, f1), (t2, f2) = run(ours, infos=i1), run(ref, infos=i2)
     assert_traces_equal(t1, t2)
+    # Every info dict too, final_info included, with gymnasium's own comparison.
+    for k, (a, b) in enumerate(zip(i1, i2, strict=True)):
+        assert data_equivalence(a, b, exact=True), f"infos differ at step {k}: {set(a) ^ set(b)}"
     assert sum(int(x[2].sum() + x[3].sum()) for x in t1[1:]) > n, "the run should cross autoresets"
     assert len(f1) == len(f2)
     for (k1, m1, o1), (k2, m2, o2) in zip(f1, f2, strict=True):
@@ -145,6 +154,8 @@ def test_disabled_mode_resets_with_a_mask():
         ({"num_envs": 2, "num_threads": 0}, ValueError, "num_threads"),
         ({"num_envs": 2, "num_threads": 10_000}, ValueError, "num_threads"),
         ({"num_envs": 2, "num_threads": 1.5}, TypeError, "num_threads"),
+        ({"num_envs": 2, "num_threads": -1}, ValueError, "num_threads"),
+        ({"num_envs": 2.0}, TypeError, "num_envs"),
         ({"num_envs": 2, "feet": "spiky"}, ValueError, "feet"),
     ],
 )
@@ -176,3 +187,95 @@ def test_vector_env_pickles_by_recreating_from_its_spec():
     clone = pickle.loads(pickle.dumps(env))
     a, b = run(env, steps=50)[0], run(clone, steps=50)[0]
     assert_traces_equal(a, b)
+
+
+def test_a_list_of_seeds_seeds_each_env_as_sync_vector_env():
+    n = 3
+    ours = gym.make_vec(SAGITTAL, n, vectorization_mode="vector_entry_point", obs_noise=0.01)
+    ref = SyncVectorEnv([lambda: gym.make(SAGITTAL, obs_noise=0.01) for _ in range(n)])
+    seeds = [11, 4, 11]
+    o1, _ = ours.reset(seed=seeds)
+    o2, _ = ref.reset(seed=seeds)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(o1[0], o1[2])  # equal seeds, equal episodes
+    assert not np.array_equal(o1[0], o1[1])
+    # None entries continue that env's stream, in both.
+    o1, _ = ours.reset(seed=[None, 5, None])
+    o2, _ = ref.reset(seed=[None, 5, None])
+    np.testing.assert_array_equal(o1, o2)
+    with pytest.raises(ValueError, match="3 entries"):
+        ours.reset(seed=[1, 2])
+    with pytest.raises(TypeError, match="seed"):
+        ours.reset(seed=-1)
+
+
+def test_masked_reset_infos_name_only_the_reset_envs():
+    n = 3
+    mode = AutoresetMode.DISABLED
+    ours = gym.make_vec(
+        SAGITTAL, n, vectorization_mode="vector_entry_point", autoreset_mode=mode, max_episode_steps=4
+    )
+    ref = SyncVectorEnv(
+        [lambda: gym.make(SAGITTAL, max_episode_steps=4) for _ in range(n)], autoreset_mode=mode
+    )
+    for env in (ours, ref):
+        env.reset(seed=1)
+        for _ in range(4):
+            env.step(np.zeros((n, 2), dtype=np.float32))
+    mask = np.array([False, True, False])
+    (o1, i1), (o2, i2) = ours.reset(options={"reset_mask": mask}), ref.reset(options={"reset_mask": mask})
+    np.testing.assert_array_equal(o1, o2)
+    assert data_equivalence(i1, i2, exact=True)
+    with pytest.raises(TypeError, match="bool"):
+        ours.reset(options={"reset_mask": np.array([0, 1, 0])})
+
+
+def test_get_attr_and_call_match_sync_vector_env():
+    n = 2
+    ours = gym.make_vec(
+        SAGITTAL, n, vectorization_mode="vector_entry_point", max_episode_steps=50, feet="geta"
+    )
+    ref = SyncVectorEnv([lambda: gym.make(SAGITTAL, max_episode_steps=50, feet="geta") for _ in range(n)])
+    for name in ("dt", "render_mode", "observation_space", "action_space", "geta_kwargs"):
+        assert ours.get_attr(name) == ref.get_attr(name), name
+        assert ours.call(name) == ref.call(name), name
+    assert ours.get_attr("max_episode_steps") == (50, 50)
+    assert ours.get_attr("env_id") == (SAGITTAL, SAGITTAL)
+    assert all(s.id == SAGITTAL for s in ours.get_attr("spec"))
+    for env in (ours, ref):
+        env.reset(seed=0)
+        for _ in range(7):
+            env.step(np.zeros((n, 2), dtype=np.float32))
+    assert ours.get_attr("elapsed_steps") == ref.get_attr("_elapsed_steps") == (7, 7)
+    with pytest.raises(AttributeError, match="elapsed_steps"):
+        ours.get_attr("no_such_thing")
+    with pytest.raises(TypeError, match="without arguments"):
+        ours.call("dt", 1)
+
+
+def test_set_attr_changes_the_time_limit_of_the_batch():
+    env = gym.make_vec(SAGITTAL, 2, vectorization_mode="vector_entry_point", max_episode_steps=100)
+    env.set_attr("max_episode_steps", 6)
+    assert env.get_attr("max_episode_steps") == (6, 6)
+    env.reset(seed=0)
+    truncs = [env.step(np.zeros((2, 2)))[3].copy() for _ in range(6)]
+    assert not np.any(truncs[:5]) and truncs[5].all()
+    env.set_attr("max_episode_steps", [9, 9])
+    assert env.max_episode_steps == 9
+    env.set_attr("max_episode_steps", None)
+    assert env.max_episode_steps is None
+    with pytest.raises(ValueError, match="one value for the whole batch"):
+        env.set_attr("max_episode_steps", [3, 4])
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        env.set_attr("max_episode_steps", 0)
+    with pytest.raises(AttributeError, match="max_episode_steps"):
+        env.set_attr("dt", 0.1)
+
+
+def test_metadata_declares_the_autoreset_mode():
+    for mode in AutoresetMode:
+        env = gym.make_vec(SAGITTAL, 2, vectorization_mode="vector_entry_point", autoreset_mode=mode)
+        assert env.metadata["autoreset_mode"] == mode
+        assert env.metadata["render_fps"] == 500
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        gym.make_vec(SAGITTAL, 2, vectorization_mode="vector_entry_point", autoreset_mode="sometimes")

@@ -65,6 +65,14 @@ class GetaEnv(gymnasium.Env, EzPickle):
         obs, reward, terminated, truncated = self._env.step(np.ascontiguousarray(action))
         return obs, reward, terminated, truncated, self._env.info()
 
+    def __getstate__(self) -> dict[str, Any]:
+        # EzPickle recreates the env from its constructor arguments; the spec gym.make attached is kept.
+        return {**EzPickle.__getstate__(self), "spec": self.spec}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        EzPickle.__setstate__(self, state)
+        self.spec = state.get("spec")
+
     def render(self):
         """An ``(height, width, 3)`` uint8 frame (``render_mode="rgb_array"``), drawn on the CPU in Rust.
 
