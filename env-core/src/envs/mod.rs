@@ -1,6 +1,7 @@
 //! One module per environment, each implementing [`crate::env::Env`], and the registry that builds
 //! an env from its id and kwargs.
 
+mod cyclic_gait;
 mod draw;
 mod frontal_balance;
 mod planar;
@@ -8,6 +9,9 @@ mod push;
 mod reward;
 mod sagittal_cylinder;
 
+pub use cyclic_gait::{
+    register_gait_designer, CyclicGait, CyclicGaitConfig, Dynamics, GaitDesigner, GaitPlan,
+};
 pub use frontal_balance::{FrontalBalance, FrontalConfig};
 pub use push::{PushConfig, PushTime};
 pub use reward::{RewardTerms, RewardWeights};
@@ -17,7 +21,7 @@ use crate::env::{ConfigValue, Configure, Env, EnvError};
 use crate::render::{Camera, RenderError, Renderer, Scene, View, WorldFrame};
 
 /// Every env id geta registers.
-pub const ENV_IDS: [&str; 2] = [SagittalCylinder::ID, FrontalBalance::ID];
+pub const ENV_IDS: [&str; 3] = [SagittalCylinder::ID, FrontalBalance::ID, CyclicGait::ID];
 
 /// Builds the env `id` from kwargs.
 pub fn make(id: &str, kwargs: &[(String, ConfigValue)]) -> Result<Box<dyn Env>, EnvError> {
@@ -26,6 +30,9 @@ pub fn make(id: &str, kwargs: &[(String, ConfigValue)]) -> Result<Box<dyn Env>, 
             Box::new(SagittalCylinder::new(SagittalConfig::from_kwargs(kwargs)?)?)
         }
         FrontalBalance::ID => Box::new(FrontalBalance::new(FrontalConfig::from_kwargs(kwargs)?)?),
+        CyclicGait::ID => Box::new(CyclicGait::from_config(CyclicGaitConfig::from_kwargs(
+            kwargs,
+        )?)?),
         _ => {
             return Err(EnvError::config(
                 "id",

@@ -13,6 +13,7 @@
 mod flat;
 mod frontal;
 mod geta;
+pub mod impact;
 mod params;
 
 pub use flat::FlatFoot;

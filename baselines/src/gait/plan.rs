@@ -1,0 +1,100 @@
+//! The gait plan behind `geta/CyclicGait-v0`: the env's nominal problem, solved once per
+//! configuration and cached, since every env of a batch (and its baseline policy) asks for it.
+
+use super::{optimize, GaitConfig, GaitError, OptimizeOptions};
+use env_core::envs::{register_gait_designer, CyclicGaitConfig, GaitPlan};
+use std::sync::Mutex;
+
+/// Random starts and seed of the env's plan: the least-energy success among them is the gait.
+pub const PLAN_STARTS: usize = 16;
+pub const PLAN_SEED: u64 = 0;
+
+/// The gait problem of an env configuration: its nominal model, period, speed and sole.
+pub fn gait_config(env: &CyclicGaitConfig) -> GaitConfig {
+    GaitConfig {
+        impact: env.nominal_impact(),
+        period: env.period,
+        speed: env.speed,
+        heel_length: env.heel_length,
+        toe_length: env.toe_length,
+        ..GaitConfig::default()
+    }
+}
+
+type Key = Vec<u64>;
+
+static CACHE: Mutex<Vec<(Key, GaitPlan)>> = Mutex::new(Vec::new());
+
+fn key(c: &GaitConfig) -> Key {
+    let p = c.impact.model;
+    let mut k: Key = [
+        c.period,
+        c.speed,
+        c.heel_length,
+        c.toe_length,
+        c.impact.mu,
+        p.m0,
+        p.i0,
+        p.m1,
+        p.i1,
+        p.m2,
+        p.i2,
+        p.r0,
+        p.l0,
+        p.g,
+    ]
+    .iter()
+    .map(|v| v.to_bits())
+    .collect();
+    k.push(u64::from(
+        c.impact.hip_mass == env_core::sim::models::impact::HipMass::Split,
+    ));
+    k
+}
+
+/// The least-energy cyclic gait of `PLAN_STARTS` seeded starts, with the LQR gain.
+pub fn design_plan(env: &CyclicGaitConfig) -> Result<GaitPlan, GaitError> {
+    let config = gait_config(env);
+    let k = key(&config);
+    if let Some((_, plan)) = CACHE
+        .lock()
+        .expect("the plan cache is never poisoned")
+        .iter()
+        .find(|(key, _)| *key == k)
+    {
+        return Ok(plan.clone());
+    }
+    let options = OptimizeOptions {
+        n_starts: PLAN_STARTS,
+        seed: PLAN_SEED,
+        ..OptimizeOptions::default()
+    };
+    let out = optimize(&config, &options)?;
+    let best = out.least_energy().ok_or_else(|| GaitError::NoGait {
+        starts: PLAN_STARTS,
+        best_cost: out
+            .states
+            .iter()
+            .map(|s| s.cost)
+            .fold(f64::INFINITY, f64::min),
+    })?;
+    let plan = GaitPlan {
+        gain: out.closed_loop.gain,
+        initial_state: best.x,
+        swing: best.swing,
+    };
+    CACHE
+        .lock()
+        .expect("the plan cache is never poisoned")
+        .push((k, plan.clone()));
+    Ok(plan)
+}
+
+fn designer(env: &CyclicGaitConfig) -> Result<GaitPlan, String> {
+    design_plan(env).map_err(|e| e.to_string())
+}
+
+/// Lets `env_core::envs::make` build `CyclicGait-v0` with [`design_plan`].
+pub fn register_env_designer() {
+    register_gait_designer(designer);
+}
