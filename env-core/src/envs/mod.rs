@@ -1,6 +1,7 @@
 //! One module per environment, each implementing [`crate::env::Env`], and the registry that builds
 //! an env from its id and kwargs.
 
+mod cyclic_gait;
 mod cylinder_balance;
 mod draw;
 mod frontal_balance;
@@ -9,6 +10,9 @@ mod push;
 mod reward;
 mod sagittal_cylinder;
 
+pub use cyclic_gait::{
+    register_gait_designer, CyclicGait, CyclicGaitConfig, Dynamics, GaitDesigner, GaitPlan,
+};
 pub use cylinder_balance::{
     pose as cylinder_balance_pose, Control, CylinderBalance, CylinderBalanceConfig,
     Observe as CylinderObserve, PushDirection, PHYSICS_DT, SUBSTEPS,
@@ -22,10 +26,11 @@ use crate::env::{ConfigValue, Configure, Env, EnvError};
 use crate::render::{Camera, RenderError, Renderer, Scene, View, WorldFrame};
 
 /// Every env id geta registers.
-pub const ENV_IDS: [&str; 3] = [
+pub const ENV_IDS: [&str; 4] = [
     SagittalCylinder::ID,
     FrontalBalance::ID,
     CylinderBalance::ID,
+    CyclicGait::ID,
 ];
 
 /// Builds the env `id` from kwargs.
@@ -36,6 +41,9 @@ pub fn make(id: &str, kwargs: &[(String, ConfigValue)]) -> Result<Box<dyn Env>, 
         }
         FrontalBalance::ID => Box::new(FrontalBalance::new(FrontalConfig::from_kwargs(kwargs)?)?),
         CylinderBalance::ID => Box::new(CylinderBalance::from_kwargs(kwargs)?),
+        CyclicGait::ID => Box::new(CyclicGait::from_config(CyclicGaitConfig::from_kwargs(
+            kwargs,
+        )?)?),
         _ => {
             return Err(EnvError::config(
                 "id",
