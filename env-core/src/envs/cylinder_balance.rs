@@ -12,11 +12,21 @@
 //!
 //! # Time step
 //! One 2 ms physics step with 1 solver substep per env step (500 Hz control; `frame_skip` physics
-//! steps per env step to change it). Measured (tests `cylinder_balance_measurements`, release
-//! build on the project machine, see the report in the PR): the 11-link, 31-DOF humanoid costs
-//! about 50-60 us per 2 ms step with 1 substep, 2x with 2; with 1 substep a PD posture hold
-//! stands 20 s on the floor and, with geta feet, on a blocked cylinder, and the cylinder-alone
-//! energy and rolling tests pass in this world. Without control the robot falls, as it must.
+//! steps per env step to change it). Measured (`cylinder_balance_measurements`, release, on the
+//! shared 2-core machine under load, so the absolute figures are pessimistic):
+//! - cost: ~240 us per env step with 1 substep, ~440 with 2, ~700 with 4; of a step, rapier takes
+//!   98% (its multibody mass matrix and its LU factorization about two thirds, see the perf
+//!   profile in the report), our torque pairs ~1 us and state + sensors ~6 us;
+//! - stability with 1 substep: a stiff PD posture hold stands 20 s with flat feet on the floor
+//!   (pelvis tilt 6.7e-3 rad, ankle F/T sum = weight to 0.01 N) and with geta feet on a blocked
+//!   cylinder (tilt 4e-3 rad); 2 substeps change nothing measurable. On the free cylinder the same
+//!   hold falls in ~2 s, and without any torque the robot falls in 0.27 s: the pose is a balanced
+//!   but unstable equilibrium, as on the real rig;
+//! - the cylinder alone at 2 ms / 1 substep keeps its energy to 1e-5 of its kinetic energy over
+//!   10 s and a spun cylinder settles at the analytic rolling speed to 2e-5.
+//!
+//! Box colliders (the soles and geta teeth) have their edges rounded by 2 mm: with sharp edges the
+//! geta's tooth contacts on the cylinder chattered and a posture hold crept off within 15 s.
 //!
 //! # Controller-side model
 //! [`CylinderBalance::robot`] is the robot the controller should model (the shipped URDF, unscaled

@@ -30,6 +30,9 @@ fn collider(scene: &mut Scene, co: &Collider, material: Material) {
     if let Some(b) = shape.as_cuboid() {
         let h = b.half_extents;
         scene.cuboid(iso(pose), Vector3::new(h.x, h.y, h.z), material);
+    } else if let Some(b) = shape.as_round_cuboid() {
+        let h = b.inner_shape.half_extents + Vector::splat(b.border_radius);
+        scene.cuboid(iso(pose), Vector3::new(h.x, h.y, h.z), material);
     } else if let Some(s) = shape.as_ball() {
         scene.sphere(point(pose.translation), s.radius, material);
     } else if let Some(c) = shape.as_capsule() {

@@ -290,6 +290,19 @@ fn hold(
         h.apply_torques(world, &tau, &mut applied).unwrap();
         world.step();
         sensors.read(world, h, &mut rng, &mut r);
+        if std::env::var("GETA_DEBUG").is_ok() && k % 500 == 0 {
+            let p = world.physics.bodies[h.root_body()].position();
+            let o = r.orientation;
+            let tilt = (Rotation::from_xyzw(o[0], o[1], o[2], o[3]) * Vector::Z)
+                .z
+                .acos();
+            let fz: Vec<f64> = r.ankle_wrench.iter().map(|w| w[2]).collect();
+            eprintln!(
+                "t {:.1}: pelvis {:?} tilt {tilt:.4} fz {fz:?}",
+                k as f64 * world.dt(),
+                p.translation
+            );
+        }
         if k + window >= steps {
             let w = 1.0 / window as f64;
             out.support += w * feet
@@ -342,7 +355,8 @@ fn standing_still_the_ankle_sensors_carry_the_weight_and_the_imu_reads_plus_g() 
             robot.link_index("l_foot").unwrap(),
             robot.link_index("r_foot").unwrap(),
         ];
-        let r = hold(&mut world, &h, &q, 3.0, links);
+        let secs = std::env::var("GETA_HOLD").map_or(3.0, |s| s.parse().unwrap());
+        let r = hold(&mut world, &h, &q, secs, links);
         let weight = robot.total_mass() * 9.81;
         eprintln!(
             "{feet:?}: ankle F/T vertical sum {:.3} N vs weight {weight:.3} N; specific force {:?}, max gyro {:.1e}, tilt {:.1e}",

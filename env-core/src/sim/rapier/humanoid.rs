@@ -200,12 +200,18 @@ fn spherical_triple(robot: &Robot, children: &[Vec<usize>], b: usize) -> Option<
     orthogonal.then_some([b, c, d])
 }
 
+/// Rounding of the URDF boxes' edges (m).
+pub const EDGE_RADIUS: f64 = 0.002;
+
 fn collider_shape(shape: &Shape) -> (SharedShape, Pose) {
     match *shape {
-        Shape::Box { size } => (
-            SharedShape::cuboid(0.5 * size.x, 0.5 * size.y, 0.5 * size.z),
-            Pose::IDENTITY,
-        ),
+        Shape::Box { size } => {
+            // Edges rounded by 2 mm (outer size kept): a sharp box edge resting on the cylinder
+            // (the geta teeth) flips between contact normals and makes the contact force chatter.
+            let r = EDGE_RADIUS.min(0.25 * size.min());
+            let h = 0.5 * size - nalgebra::Vector3::repeat(r);
+            (SharedShape::round_cuboid(h.x, h.y, h.z, r), Pose::IDENTITY)
+        }
         Shape::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
         Shape::Capsule { radius, length } => {
             (SharedShape::capsule_z(0.5 * length, radius), Pose::IDENTITY)
