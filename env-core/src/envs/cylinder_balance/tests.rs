@@ -118,9 +118,14 @@ fn merged_robot(robot: &Robot, h: &Humanoid) -> Robot {
 
 /// One rapier step from rest under joint torques against our ABA, from the same state; with
 /// `merged`, against the robot whose middle links' inertia is merged as in rapier.
-fn alignment_residual(scale_torque: f64, merged: bool) -> (f64, f64, f64) {
+fn alignment_residual(scale_torque: f64, merged: bool, standing: bool) -> (f64, f64, f64) {
     let robot = humanoid(Feet::Flat);
-    let q = bent_configuration(&robot);
+    let mut q = if standing {
+        pose::standing_pose(&robot, Feet::Flat, 0.254).unwrap()
+    } else {
+        bent_configuration(&robot)
+    };
+    q[2] += 5.0;
     let dt = 1e-4;
     let mut world = air_world(dt);
     let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
@@ -170,7 +175,7 @@ fn alignment_residual(scale_torque: f64, merged: bool) -> (f64, f64, f64) {
 
 #[test]
 fn one_step_under_joint_torques_matches_our_articulated_body_algorithm() {
-    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, true);
+    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, true, false);
     eprintln!(
         "alignment (merged model): joint rate error {joint_err:.2e} of {joint_ref:.2e} ({:.1e} relative), base {base_err:.2e}",
         joint_err / joint_ref
@@ -182,10 +187,17 @@ fn one_step_under_joint_torques_matches_our_articulated_body_algorithm() {
     // 8e-5 kg m² turn with the child. Tiny as they are, the joint-space mass matrix of this
     // configuration has eigenvalues down to 3e-5 (axial turns of the light hands and feet, the
     // near-aligned shoulder axes at roll -1.94 rad), so in those directions they matter.
-    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, false);
+    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, false, false);
     eprintln!(
-        "alignment (URDF tree): joint rate error {joint_err:.2e} of {joint_ref:.2e}, base {base_err:.2e}"
+        "alignment (URDF tree, bent): joint rate error {joint_err:.2e} of {joint_ref:.2e}, base {base_err:.2e}"
     );
+    // In the standing crouch (middle angles 0, arms down) the merge is a small model error.
+    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, false, true);
+    eprintln!(
+        "alignment (URDF tree, standing): joint rate error {joint_err:.2e} of {joint_ref:.2e}, base {base_err:.2e}"
+    );
+    let (joint_err, joint_ref, _) = alignment_residual(0.05, true, true);
+    assert!(joint_err < 1e-3 * joint_ref, "{joint_err} vs {joint_ref}");
 }
 
 #[test]
