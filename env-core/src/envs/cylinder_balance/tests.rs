@@ -118,9 +118,14 @@ fn merged_robot(robot: &Robot, h: &Humanoid) -> Robot {
 
 /// One rapier step from rest under joint torques against our ABA, from the same state; with
 /// `merged`, against the robot whose middle links' inertia is merged as in rapier.
-fn alignment_residual(scale_torque: f64, merged: bool) -> (f64, f64, f64) {
+fn alignment_residual(scale_torque: f64, merged: bool, standing: bool) -> (f64, f64, f64) {
     let robot = humanoid(Feet::Flat);
-    let q = bent_configuration(&robot);
+    let mut q = if standing {
+        pose::standing_pose(&robot, Feet::Flat, 0.254).unwrap()
+    } else {
+        bent_configuration(&robot)
+    };
+    q[2] += 5.0;
     let dt = 1e-4;
     let mut world = air_world(dt);
     let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
@@ -170,7 +175,7 @@ fn alignment_residual(scale_torque: f64, merged: bool) -> (f64, f64, f64) {
 
 #[test]
 fn one_step_under_joint_torques_matches_our_articulated_body_algorithm() {
-    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, true);
+    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, true, false);
     eprintln!(
         "alignment (merged model): joint rate error {joint_err:.2e} of {joint_ref:.2e} ({:.1e} relative), base {base_err:.2e}",
         joint_err / joint_ref
@@ -182,10 +187,17 @@ fn one_step_under_joint_torques_matches_our_articulated_body_algorithm() {
     // 8e-5 kg m² turn with the child. Tiny as they are, the joint-space mass matrix of this
     // configuration has eigenvalues down to 3e-5 (axial turns of the light hands and feet, the
     // near-aligned shoulder axes at roll -1.94 rad), so in those directions they matter.
-    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, false);
+    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, false, false);
     eprintln!(
-        "alignment (URDF tree): joint rate error {joint_err:.2e} of {joint_ref:.2e}, base {base_err:.2e}"
+        "alignment (URDF tree, bent): joint rate error {joint_err:.2e} of {joint_ref:.2e}, base {base_err:.2e}"
     );
+    // In the standing crouch (middle angles 0, arms down) the merge is a small model error.
+    let (joint_err, joint_ref, base_err) = alignment_residual(0.05, false, true);
+    eprintln!(
+        "alignment (URDF tree, standing): joint rate error {joint_err:.2e} of {joint_ref:.2e}, base {base_err:.2e}"
+    );
+    let (joint_err, joint_ref, _) = alignment_residual(0.05, true, true);
+    assert!(joint_err < 1e-3 * joint_ref, "{joint_err} vs {joint_ref}");
 }
 
 #[test]
@@ -290,6 +302,19 @@ fn hold(
         h.apply_torques(world, &tau, &mut applied).unwrap();
         world.step();
         sensors.read(world, h, &mut rng, &mut r);
+        if std::env::var("GETA_DEBUG").is_ok() && k % 500 == 0 {
+            let p = world.physics.bodies[h.root_body()].position();
+            let o = r.orientation;
+            let tilt = (Rotation::from_xyzw(o[0], o[1], o[2], o[3]) * Vector::Z)
+                .z
+                .acos();
+            let fz: Vec<f64> = r.ankle_wrench.iter().map(|w| w[2]).collect();
+            eprintln!(
+                "t {:.1}: pelvis {:?} tilt {tilt:.4} fz {fz:?}",
+                k as f64 * world.dt(),
+                p.translation
+            );
+        }
         if k + window >= steps {
             let w = 1.0 / window as f64;
             out.support += w * feet
@@ -342,7 +367,8 @@ fn standing_still_the_ankle_sensors_carry_the_weight_and_the_imu_reads_plus_g() 
             robot.link_index("l_foot").unwrap(),
             robot.link_index("r_foot").unwrap(),
         ];
-        let r = hold(&mut world, &h, &q, 3.0, links);
+        let secs = std::env::var("GETA_HOLD").map_or(3.0, |s| s.parse().unwrap());
+        let r = hold(&mut world, &h, &q, secs, links);
         let weight = robot.total_mass() * 9.81;
         eprintln!(
             "{feet:?}: ankle F/T vertical sum {:.3} N vs weight {weight:.3} N; specific force {:?}, max gyro {:.1e}, tilt {:.1e}",
