@@ -1,4 +1,5 @@
-//! `FullBodyBalance::act` must not allocate: counted with a wrapping global allocator.
+//! `FullBodyBalance::act` must not allocate: counted with a wrapping global allocator, per thread
+//! (the test harness's own threads allocate meanwhile).
 
 mod full_body_support;
 
@@ -6,14 +7,20 @@ use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, Ob
 use env_core::model::humanoid::Feet;
 use full_body_support::static_observation;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -42,11 +49,11 @@ fn act_does_not_allocate() {
             let (_, row) = static_observation(&g, c.models(), false);
             let mut a = vec![0.0; g.num_joints()];
             c.act(&row, &[true], &mut a).unwrap();
-            let before = ALLOCS.load(Ordering::SeqCst);
+            let before = allocations();
             for _ in 0..10 {
                 c.act(&row, &[false], &mut a).unwrap();
             }
-            let n = ALLOCS.load(Ordering::SeqCst) - before;
+            let n = allocations() - before;
             assert_eq!(n, 0, "{feet:?} {control:?}: {n} allocations in 10 steps");
         }
     }

@@ -12,7 +12,7 @@ mod nnls;
 pub mod pd;
 pub mod problems;
 pub mod socp;
-pub(crate) mod spd;
+mod spd;
 mod support;
 pub mod torques;
 

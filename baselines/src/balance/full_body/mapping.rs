@@ -23,13 +23,14 @@
 //! * Z_m = ½τᵀW_τ τ + ½fᵀW_f f.
 //!
 //! H = ΦᵀW_qΦ + ΨᵀW_cΨ + ΠᵀW_PΠ + blkdiag(W_τ, W_f), g = ΦᵀW_q(φ0 − q̂̈) + ΨᵀW_c(ψ0 − r̂̈), and
-//! y* = −H⁻¹g by Cholesky on the preallocated workspace. There are no friction constraints (spec §5).
+//! y* = −H⁻¹g by Cholesky on the preallocated workspace ([`super::dense`]). H is assembled as AᵀA + W_m
+//! from the √W-scaled rows A = [Φ; Ψ; Π], the stacked least squares of the same cost. There are no friction constraints (spec §5).
 
 use super::cop::CopPlane;
+use super::dense;
 use super::estimate::CylinderState;
 use super::geometry::CylinderParams;
 use crate::control::ControlError;
-use crate::tracking::spd;
 use env_core::dynamics::{crba, jacobian, jdot_qdot, nonlinear_effects, Data};
 use env_core::model::{Robot, BASE_NV};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -86,13 +87,16 @@ pub struct TorqueMapping {
     phi_r: DMatrix<f64>,
     phi: DMatrix<f64>,
     phi0: DVector<f64>,
-    j_rel: DMatrix<f64>,
+    /// J_relᵀ (nvb × 14), stored transposed so Ψ = J_rel Φ is a product of contiguous columns.
+    j_rel_t: DMatrix<f64>,
     drift: DVector<f64>,
     psi: DMatrix<f64>,
     psi0: DVector<f64>,
     pi: DMatrix<f64>,
-    scaled: DMatrix<f64>,
-    resid: DVector<f64>,
+    /// √W-scaled rows [Φ; Ψ; Π] and right-hand side of the stacked least squares.
+    stacked: DMatrix<f64>,
+    rhs: DVector<f64>,
+    sqrt_w: Vec<f64>,
     h: DMatrix<f64>,
     g: DVector<f64>,
     y: DVector<f64>,
@@ -142,6 +146,13 @@ impl TorqueMapping {
                 reason: format!("weights must be finite and >= 0, got {:?}", weights.w_cop),
             });
         }
+        let sqrt_w = weights
+            .w_q
+            .iter()
+            .chain(&weights.w_c)
+            .chain(&weights.w_cop)
+            .map(|w| w.sqrt())
+            .collect();
         Ok(TorqueMapping {
             nv,
             nj,
@@ -153,13 +164,14 @@ impl TorqueMapping {
             phi_r: DMatrix::zeros(nv, ny),
             phi: DMatrix::zeros(nvb, ny),
             phi0: DVector::zeros(nvb),
-            j_rel: DMatrix::zeros(CONTACT_ROWS, nvb),
+            j_rel_t: DMatrix::zeros(nvb, CONTACT_ROWS),
             drift: DVector::zeros(CONTACT_ROWS),
             psi: DMatrix::zeros(CONTACT_ROWS, ny),
             psi0: DVector::zeros(CONTACT_ROWS),
             pi: DMatrix::zeros(2, ny),
-            scaled: DMatrix::zeros(nvb, ny),
-            resid: DVector::zeros(nvb),
+            stacked: DMatrix::zeros(nvb + CONTACT_ROWS + 2, ny),
+            rhs: DVector::zeros(nvb + CONTACT_ROWS + 2),
+            sqrt_w,
             h: DMatrix::zeros(ny, ny),
             g: DVector::zeros(ny),
             y: DVector::zeros(ny),
@@ -198,7 +210,7 @@ impl TorqueMapping {
         self.bias
             .copy_from(nonlinear_effects(robot, data, input.q, input.v));
         self.phi_r.fill(0.0);
-        self.j_rel.fill(0.0);
+        self.j_rel_t.fill(0.0);
         self.drift.fill(0.0);
         self.phi.fill(0.0);
         for j in 0..nj {
@@ -213,7 +225,7 @@ impl TorqueMapping {
                 for c in 0..nv {
                     let x = jac[(r, c)];
                     self.phi_r[(c, col + r)] = x;
-                    self.j_rel[(6 * side + r, c)] = x;
+                    self.j_rel_t[(c, 6 * side + r)] = x;
                 }
             }
             let l = &robot.links[link];
@@ -232,11 +244,11 @@ impl TorqueMapping {
             // −J_c(p) rows: cylinder point velocity [ẋ + θ̇ r_z, 0, ż − θ̇ r_x], angular [0, θ̇, 0].
             let (cx, cz, ct) = (nv, nv + 1, nv + 2);
             let row = 6 * side;
-            self.j_rel[(row, cx)] = -1.0;
-            self.j_rel[(row, ct)] = -rel.z;
-            self.j_rel[(row + 2, cz)] = -1.0;
-            self.j_rel[(row + 2, ct)] = rel.x;
-            self.j_rel[(row + 4, ct)] = -1.0;
+            self.j_rel_t[(cx, row)] = -1.0;
+            self.j_rel_t[(ct, row)] = -rel.z;
+            self.j_rel_t[(cz, row + 2)] = -1.0;
+            self.j_rel_t[(ct, row + 2)] = rel.x;
+            self.j_rel_t[(ct, row + 4)] = -1.0;
             // Reaction on the cylinder: −J_cᵀ f1 in Φ's cylinder rows (before M_c⁻¹).
             let m0 = self.cylinder.mass;
             let i0 = self.cylinder.inertia;
@@ -250,24 +262,24 @@ impl TorqueMapping {
         {
             let (m0, i0) = (self.cylinder.mass, self.cylinder.inertia);
             let f2 = nj + 12;
-            self.j_rel[(12, nv)] = 1.0;
-            self.j_rel[(12, nv + 2)] = -r0;
-            self.j_rel[(13, nv + 1)] = 1.0;
+            self.j_rel_t[(nv, 12)] = 1.0;
+            self.j_rel_t[(nv + 2, 12)] = -r0;
+            self.j_rel_t[(nv + 1, 13)] = 1.0;
             self.phi[(nv, f2)] = 1.0 / m0;
             self.phi[(nv + 2, f2)] = -r0 / i0;
             self.phi[(nv + 1, f2 + 1)] = 1.0 / m0;
         }
 
         // Φ_r = M_r⁻¹ [Nᵀ, J_lᵀ, J_rᵀ, 0], φ0 = −M̄⁻¹ c̄.
-        if !spd::factor(&mut self.mass) {
+        if !dense::cholesky_in_place(&mut self.mass) {
             return Err(ControlError::InvalidValue {
                 name: "q",
                 reason: "the robot's mass matrix is not positive definite at this configuration"
                     .into(),
             });
         }
-        spd::solve_columns(&self.mass, &mut self.phi_r);
-        spd::solve_vector(&self.mass, &mut self.bias);
+        dense::cholesky_solve_columns(&self.mass, &mut self.phi_r);
+        dense::cholesky_solve(&self.mass, self.bias.as_mut_slice());
         self.phi
             .view_mut((0, 0), (nv, self.phi_r.ncols()))
             .copy_from(&self.phi_r);
@@ -284,20 +296,9 @@ impl TorqueMapping {
         self.phi0[nv + 2] = 0.0;
 
         // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift.
-        // By hand: nalgebra's dynamic gemm allocates packing buffers, and J_rel is sparse.
-        self.psi.fill(0.0);
-        for i in 0..CONTACT_ROWS {
-            for k in 0..nvb {
-                let jk = self.j_rel[(i, k)];
-                if jk != 0.0 {
-                    for a in 0..self.psi.ncols() {
-                        self.psi[(i, a)] += jk * self.phi[(k, a)];
-                    }
-                }
-            }
-        }
+        dense::tr_mul(&self.j_rel_t, &self.phi, &mut self.psi);
         self.psi0.copy_from(&self.drift);
-        self.psi0.gemv(1.0, &self.j_rel, &self.phi0, 1.0);
+        self.psi0.gemv_tr(1.0, &self.j_rel_t, &self.phi0, 1.0);
 
         // Π: Eᵀ[(pᵢ − p_d)×] on forces, Eᵀ on moments.
         self.pi.fill(0.0);
@@ -314,37 +315,43 @@ impl TorqueMapping {
             }
         }
 
-        // H and g.
+        // H = AᵀA + W_m and g = −Aᵀb for the stacked least squares ‖Ay − b‖² of Z_q, Z_c, Z_COP.
         let w = &self.weights;
-        self.scaled.copy_from(&self.phi);
-        for i in 0..nvb {
-            self.scaled.row_mut(i).scale_mut(w.w_q[i]);
-            self.resid[i] = self.phi0[i] - input.qdd_des[i];
-        }
-        self.h.gemm_tr(1.0, &self.phi, &self.scaled, 0.0);
-        self.g.gemv_tr(1.0, &self.scaled, &self.resid, 0.0);
-        for i in 0..CONTACT_ROWS {
-            let wc = w.w_c[i];
-            let res = wc * (self.psi0[i] - input.rdd_des[i]);
-            for a in 0..self.h.ncols() {
-                let pa = self.psi[(i, a)];
-                if pa == 0.0 {
-                    continue;
+        let rows = self.stacked.nrows();
+        let ny = self.y.len();
+        {
+            let a = self.stacked.as_mut_slice();
+            let (phi, psi, pi) = (self.phi.as_slice(), self.psi.as_slice(), self.pi.as_slice());
+            for c in 0..ny {
+                let col = &mut a[c * rows..(c + 1) * rows];
+                for i in 0..nvb {
+                    col[i] = self.sqrt_w[i] * phi[c * nvb + i];
                 }
-                self.g[a] += pa * res;
-                let wpa = wc * pa;
-                for b in 0..self.h.ncols() {
-                    self.h[(a, b)] += wpa * self.psi[(i, b)];
+                for i in 0..CONTACT_ROWS {
+                    col[nvb + i] = self.sqrt_w[nvb + i] * psi[c * CONTACT_ROWS + i];
+                }
+                for r in 0..2 {
+                    col[nvb + CONTACT_ROWS + r] =
+                        self.sqrt_w[nvb + CONTACT_ROWS + r] * pi[c * 2 + r];
                 }
             }
         }
-        for r in 0..2 {
-            let wp = w.w_cop[r];
-            for a in nj..nj + 12 {
-                let pa = wp * self.pi[(r, a)];
-                for b in nj..nj + 12 {
-                    self.h[(a, b)] += pa * self.pi[(r, b)];
-                }
+        for i in 0..nvb {
+            self.rhs[i] = self.sqrt_w[i] * (input.qdd_des[i] - self.phi0[i]);
+        }
+        for i in 0..CONTACT_ROWS {
+            self.rhs[nvb + i] = self.sqrt_w[nvb + i] * (input.rdd_des[i] - self.psi0[i]);
+        }
+        dense::gram(&self.stacked, &mut self.h);
+        {
+            let a = self.stacked.as_slice();
+            for c in 0..ny {
+                let col = &a[c * rows..(c + 1) * rows];
+                self.g[c] = -col
+                    .iter()
+                    .zip(self.rhs.iter())
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>();
             }
         }
         for j in 0..nj {
@@ -354,7 +361,7 @@ impl TorqueMapping {
             self.h[(nj + k, nj + k)] += w.w_f[k];
         }
 
-        if !spd::factor(&mut self.h) {
+        if !dense::cholesky_in_place(&mut self.h) {
             return Err(ControlError::InvalidValue {
                 name: "weights",
                 reason: "the mapping's Hessian H is not positive definite".into(),
@@ -362,7 +369,7 @@ impl TorqueMapping {
         }
         self.y.copy_from(&self.g);
         self.y.neg_mut();
-        spd::solve_vector(&self.h, &mut self.y);
+        dense::cholesky_solve(&self.h, self.y.as_mut_slice());
         if self.y.iter().any(|v| !v.is_finite()) {
             return Err(ControlError::InvalidValue {
                 name: "state",

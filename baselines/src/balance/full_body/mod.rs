@@ -11,6 +11,7 @@
 mod config;
 mod controller;
 mod cop;
+mod dense;
 mod estimate;
 mod geometry;
 mod mapping;
