@@ -1,14 +1,17 @@
 """geta's dynamics against Pinocchio's C++, same URDF, same calls, same run.
 
-    python evals/bench_dynamics.py [--repeats 30]
+    python evals/bench_dynamics.py [--repeats 200] [--pinocchio-exe PATH] [--quick]
 
-1. Compiles evals/pinocchio_bench/bench.cpp with g++ into a temporary directory against the
-   headers and libraries the ``pin`` wheel ships (``cmeel.prefix``; the wheel has no Eigen or urdfdom
-   headers, so ``cmeel-eigen`` and ``cmeel-urdfdom-headers`` must be installed too),
-   and runs it on the geta humanoid: nanoseconds per call (median of repeats).
-2. Runs the criterion bench ``cargo bench -p env-core --bench dynamics`` and reads its medians
-   from ``target/criterion``.
-3. Prints the ratio geta / Pinocchio per algorithm (the goal is <= 1.5).
+1. Compiles evals/pinocchio_bench/bench.cpp with g++ (into a temporary directory, or once into
+   ``--pinocchio-exe``, which later runs reuse) against the headers and libraries the ``pin`` wheel
+   ships (``cmeel.prefix``; the wheel has no Eigen or urdfdom headers, so ``cmeel-eigen`` and
+   ``cmeel-urdfdom-headers`` must be installed too), and runs it on the geta humanoid: nanoseconds
+   per call, median and minimum over batches of 500 calls.
+2. Runs the criterion bench ``cargo bench -p env-core --bench dynamics`` and reads from
+   ``target/criterion`` its median and its fastest sample (time / iterations).
+3. Prints both ratios geta / Pinocchio per algorithm (the goal is <= 1.5) and the load average.
+   On a shared machine the medians include time lost to other processes; the minima compare the
+   least disturbed batches of both and are the steadier figure.
 
 If the wheel's headers or Eigen are missing the script stops with a message saying what to install;
 it never falls back silently.
@@ -16,6 +19,7 @@ it never falls back silently.
 
 import argparse
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -69,37 +73,54 @@ def build_pinocchio_bench(out_dir: pathlib.Path) -> pathlib.Path:
     return exe
 
 
-def pinocchio_times(urdf: str, repeats: int) -> dict[str, float]:
+def pinocchio_times(urdf: str, repeats: int, exe: pathlib.Path | None) -> dict[str, dict[str, float]]:
     with tempfile.TemporaryDirectory() as tmp:
-        exe = build_pinocchio_bench(pathlib.Path(tmp))
+        if exe is None:
+            exe = build_pinocchio_bench(pathlib.Path(tmp))
+        elif not exe.is_file():
+            exe.parent.mkdir(parents=True, exist_ok=True)
+            built = build_pinocchio_bench(exe.parent)
+            built.rename(exe)
         out = subprocess.run(
             [str(exe), urdf, LINK, *map(str, POINT), str(repeats)], check=True, capture_output=True, text=True
         ).stdout
     return {k: v for k, v in json.loads(out).items() if k in ALGOS}
 
 
-def geta_times() -> dict[str, float]:
-    subprocess.run(["cargo", "bench", "-p", "env-core", "--bench", "dynamics"], check=True, cwd=ROOT)
+def geta_times(quick: bool) -> dict[str, dict[str, float]]:
+    extra = ["--", "--warm-up-time", "1", "--measurement-time", "3"] if quick else []
+    subprocess.run(["cargo", "bench", "-p", "env-core", "--bench", "dynamics", *extra], check=True, cwd=ROOT)
     times = {}
     for algo in ALGOS:
-        est = ROOT / "target" / "criterion" / "dynamics" / algo / "new" / "estimates.json"
-        times[algo] = json.loads(est.read_text())["median"]["point_estimate"]
+        run = ROOT / "target" / "criterion" / "dynamics" / algo / "new"
+        median = json.loads((run / "estimates.json").read_text())["median"]["point_estimate"]
+        sample = json.loads((run / "sample.json").read_text())
+        fastest = min(t / n for t, n in zip(sample["times"], sample["iters"], strict=True))
+        times[algo] = {"median": median, "min": fastest}
     return times
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--repeats", type=int, default=200, help="batches of 500 calls per algorithm")
+    parser.add_argument("--pinocchio-exe", type=pathlib.Path, help="reuse (or build once into) this binary")
+    parser.add_argument("--quick", action="store_true", help="criterion: 1 s warm-up, 3 s measurement")
     args = parser.parse_args()
     from geta.model import humanoid
 
     urdf = humanoid("flat").urdf_path
-    pin_ns = pinocchio_times(urdf, args.repeats)
-    geta_ns = geta_times()
-    print(f"\n{'algorithm':<28} {'geta ns':>10} {'Pinocchio C++ ns':>17} {'ratio':>7}")
+    load_before = os.getloadavg()[0]
+    pin_ns = pinocchio_times(urdf, args.repeats, args.pinocchio_exe)
+    geta_ns = geta_times(args.quick)
+    load_after = os.getloadavg()[0]
+    print(f"\nload average (1 min): {load_before:.2f} before, {load_after:.2f} after")
+    print(f"{'':<28} {'---------- median ----------':>30} {'----------- min ------------':>30}")
+    columns = f"{'geta ns':>10} {'Pinocchio':>10} {'ratio':>8}"
+    print(f"{'algorithm':<28} {columns} {columns}")
     for algo in ALGOS:
-        ratio = geta_ns[algo] / pin_ns[algo]
-        print(f"{algo:<28} {geta_ns[algo]:>10.0f} {pin_ns[algo]:>17.0f} {ratio:>7.2f}")
+        g, p = geta_ns[algo], pin_ns[algo]
+        row = [f"{g[k]:>10.0f} {p[k]:>10.0f} {g[k] / p[k]:>8.2f}" for k in ("median", "min")]
+        print(f"{algo:<28} {row[0]} {row[1]}")
 
 
 if __name__ == "__main__":

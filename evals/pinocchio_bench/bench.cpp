@@ -1,6 +1,6 @@
 // Times Pinocchio's C++ algorithms on one URDF with a free-flyer root, for evals/bench_dynamics.py.
 // Usage: bench <urdf> <link> <px> <py> <pz> <repeats>
-// Prints one JSON object: nanoseconds per call (median over repeats) for each algorithm, on the
+// Prints one JSON object: nanoseconds per call ({"median", "min"} over repeats) for each algorithm, on the
 // same calls geta's criterion bench (env-core/benches/dynamics.rs) makes.
 #include <algorithm>
 #include <chrono>
@@ -73,9 +73,11 @@ int main(int argc, char** argv) {
   J.setZero();
 
   double sink = 0.0;
+  // Per-call time of `repeats` batches: the median, and the minimum (the batch least disturbed by
+  // other processes, the robust figure on a loaded machine).
   auto time = [&](const std::function<void(int)>& call) {
     std::vector<double> per_call;
-    const int inner = 2000;
+    const int inner = 500;
     for (int r = 0; r < repeats; ++r) {
       auto t0 = std::chrono::steady_clock::now();
       for (int k = 0; k < inner; ++k) call(k % n_states);
@@ -83,28 +85,30 @@ int main(int argc, char** argv) {
       per_call.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / inner);
     }
     std::sort(per_call.begin(), per_call.end());
-    return per_call[per_call.size() / 2];
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "{\"median\": %.3f, \"min\": %.3f}", per_call[per_call.size() / 2], per_call[0]);
+    return std::string(buf);
   };
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv);
   std::printf("{");
-  std::printf("\"rnea\": %.3f", time([&](int s) { sink += pin::rnea(model, data, qs[s], vs[s], as[s])[0]; }));
-  std::printf(", \"nonlinear_effects\": %.3f",
-              time([&](int s) { sink += pin::nonLinearEffects(model, data, qs[s], vs[s])[0]; }));
-  std::printf(", \"crba\": %.3f", time([&](int s) { sink += pin::crba(model, data, qs[s])(0, 0); }));
-  std::printf(", \"aba\": %.3f", time([&](int s) { sink += pin::aba(model, data, qs[s], vs[s], taus[s])[0]; }));
-  std::printf(", \"jacobian\": %.3f", time([&](int s) {
+  std::printf("\"rnea\": %s", time([&](int s) { sink += pin::rnea(model, data, qs[s], vs[s], as[s])[0]; }).c_str());
+  std::printf(", \"nonlinear_effects\": %s",
+              time([&](int s) { sink += pin::nonLinearEffects(model, data, qs[s], vs[s])[0]; }).c_str());
+  std::printf(", \"crba\": %s", time([&](int s) { sink += pin::crba(model, data, qs[s])(0, 0); }).c_str());
+  std::printf(", \"aba\": %s", time([&](int s) { sink += pin::aba(model, data, qs[s], vs[s], taus[s])[0]; }).c_str());
+  std::printf(", \"jacobian\": %s", time([&](int s) {
                 pin::computeFrameJacobian(model, data, qs[s], frame, pin::LOCAL_WORLD_ALIGNED, J);
                 sink += J(0, 0);
-              }));
-  std::printf(", \"jdot_qdot\": %.3f", time([&](int s) {
+              }).c_str());
+  std::printf(", \"jdot_qdot\": %s", time([&](int s) {
                 pin::forwardKinematics(model, data, qs[s], vs[s], zero);
                 sink += pin::getFrameClassicalAcceleration(model, data, frame, pin::LOCAL_WORLD_ALIGNED).linear()[0];
-              }));
-  std::printf(", \"com\": %.3f", time([&](int s) { sink += pin::centerOfMass(model, data, qs[s])[0]; }));
-  std::printf(", \"com_jacobian\": %.3f",
-              time([&](int s) { sink += pin::jacobianCenterOfMass(model, data, qs[s])(0, 0); }));
-  std::printf(", \"centroidal_momentum_matrix\": %.3f",
-              time([&](int s) { sink += pin::computeCentroidalMap(model, data, qs[s])(0, 0); }));
+              }).c_str());
+  std::printf(", \"com\": %s", time([&](int s) { sink += pin::centerOfMass(model, data, qs[s])[0]; }).c_str());
+  std::printf(", \"com_jacobian\": %s",
+              time([&](int s) { sink += pin::jacobianCenterOfMass(model, data, qs[s])(0, 0); }).c_str());
+  std::printf(", \"centroidal_momentum_matrix\": %s",
+              time([&](int s) { sink += pin::computeCentroidalMap(model, data, qs[s])(0, 0); }).c_str());
   std::printf(", \"sink\": %g}\n", sink);
   return 0;
 }

@@ -11,11 +11,20 @@ dynamics workspace. Layout (the same as Pinocchio's ``JointModelFreeFlyer``, up 
 ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``.
 """
 
+from pathlib import Path
+
 from geta._native import Robot
 
-__all__ = ["Robot", "humanoid"]
+__all__ = ["ROBOTS_DIR", "Robot", "humanoid"]
+
+#: The URDFs shipped inside the package (copies of ``env-core/assets/robots``; a test keeps them equal).
+ROBOTS_DIR = Path(__file__).resolve().parent / "assets" / "robots"
 
 
 def humanoid(feet: str = "flat") -> Robot:
-    """The shipped geta humanoid (1.70 m, 65 kg, 25 joints, 31 DOF); ``feet`` is "flat" or "geta"."""
-    return Robot.humanoid(feet)
+    """The shipped geta humanoid (1.70 m, 65 kg, 25 joints, 31 DOF); ``feet`` is "flat" or "geta".
+
+    It is loaded from the package's own URDF, which ``robot.urdf_path`` names, so the path is valid
+    in an installed wheel (e.g. for ``pin.buildModelFromUrdf(robot.urdf_path)``).
+    """
+    return Robot.humanoid(feet, urdf_path=ROBOTS_DIR / f"geta_humanoid_{feet}.urdf")

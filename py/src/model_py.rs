@@ -125,12 +125,18 @@ impl PyRobot {
         ))
     }
 
-    /// The shipped geta humanoid, with ``feet="flat"`` or ``"geta"``.
+    /// The shipped geta humanoid, with ``feet="flat"`` or ``"geta"``. With ``urdf_path`` (the
+    /// copy the Python package ships) the model is loaded from that file, which ``urdf_path``
+    /// then names; without it, from the URDF compiled into the library.
     #[staticmethod]
-    #[pyo3(signature = (feet = "flat"))]
-    fn humanoid(feet: &str) -> PyResult<Self> {
+    #[pyo3(signature = (feet = "flat", urdf_path = None))]
+    fn humanoid(feet: &str, urdf_path: Option<std::path::PathBuf>) -> PyResult<Self> {
         let feet = Feet::parse(feet).map_err(model_err)?;
-        Ok(PyRobot::new(humanoid::humanoid(feet)))
+        let robot = match urdf_path {
+            Some(path) => CoreRobot::from_urdf_file(&path.to_string_lossy()).map_err(model_err)?,
+            None => humanoid::humanoid(feet),
+        };
+        Ok(PyRobot::new(robot))
     }
 
     #[getter]

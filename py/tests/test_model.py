@@ -1,11 +1,14 @@
 """The geta humanoid's facts, the Python faces of the model, and the errors for bad input."""
 
 import os
+import pathlib
 
 import numpy as np
 import pytest
 
-from geta.model import Robot, humanoid
+from geta.model import ROBOTS_DIR, Robot, humanoid
+
+SOURCE_ROBOTS = pathlib.Path(__file__).resolve().parents[2] / "env-core" / "assets" / "robots"
 
 LINK = (
     '<link name="{0}"><inertial><mass value="{1}"/><inertia ixx="{2}" iyy="{3}" izz="0.1"/></inertial></link>'
@@ -56,6 +59,23 @@ def test_humanoid_matches_the_dissertation_robot(feet):
         assert sole["ankle_height"] == pytest.approx(0.075 + teeth)
         assert sole["corners"].shape == (4, 3)
     assert robot.sole("head") is None
+
+
+@pytest.mark.parametrize("feet", ["flat", "geta"])
+def test_humanoid_urdf_ships_inside_the_package(feet):
+    robot = humanoid(feet)
+    path = pathlib.Path(robot.urdf_path)
+    assert path.is_file() and path.parent == ROBOTS_DIR
+    # The package's copy is the file compiled into env-core, byte for byte.
+    assert path.read_bytes() == (SOURCE_ROBOTS / path.name).read_bytes()
+    compiled_in = Robot.humanoid(feet)
+    q = robot.neutral()
+    q[7:] = np.linspace(-1, 1, robot.nq - 7)
+    np.testing.assert_array_equal(robot.mass_matrix(q), compiled_in.mass_matrix(q))
+    pin = pytest.importorskip("pinocchio")
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    assert (model.nq, model.nv) == (robot.nq, robot.nv)
+    assert sum(i.mass for i in model.inertias) == pytest.approx(robot.total_mass, rel=1e-12)
 
 
 def test_link_pose_and_com_of_a_pendulum():

@@ -6,33 +6,89 @@ use super::{body_col, Data};
 use crate::model::spatial::{Motion, Se3};
 use crate::model::{BodyJoint, Robot, BASE_NQ, BASE_NV};
 
+/// `(k, sign)` if `axis` is `sign * e_k`, a principal axis (most URDF joints), else `None`.
+#[inline]
+pub(crate) fn principal_axis(axis: &Vector3<f64>) -> Option<(usize, f64)> {
+    let k = if axis.x != 0.0 {
+        0
+    } else if axis.y != 0.0 {
+        1
+    } else {
+        2
+    };
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    (axis[k].abs() == 1.0 && axis[i] == 0.0 && axis[j] == 0.0).then_some((k, axis[k]))
+}
+
+/// `p * Rot(e_k, θ)` from `s = sin θ`, `c = cos θ`: only columns `k+1`, `k+2` of `p` change
+/// (12 multiplies instead of the 27 of a matrix product).
+#[inline]
+fn rotate_about_principal<const I: usize, const J: usize>(
+    p: &Matrix3<f64>,
+    s: f64,
+    c: f64,
+) -> Matrix3<f64> {
+    let mut r = *p;
+    let (pi, pj) = (p.column(I), p.column(J));
+    r.set_column(I, &(pi * c + pj * s));
+    r.set_column(J, &(pj * c - pi * s));
+    r
+}
+
+/// Rodrigues' formula for a rotation about the unit `axis`, expanded to avoid temporaries.
+#[inline]
+fn axis_angle(a: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let t = 1.0 - c;
+    Matrix3::new(
+        c + t * a.x * a.x,
+        t * a.x * a.y - s * a.z,
+        t * a.x * a.z + s * a.y,
+        t * a.x * a.y + s * a.z,
+        c + t * a.y * a.y,
+        t * a.y * a.z - s * a.x,
+        t * a.x * a.z - s * a.y,
+        t * a.y * a.z + s * a.x,
+        c + t * a.z * a.z,
+    )
+}
+
 /// Pose of body `i` in its parent for joint position `x`.
 #[inline]
 pub(crate) fn joint_transform(placement: &Se3, joint: &BodyJoint, x: f64) -> Se3 {
     match joint {
         BodyJoint::Revolute { axis } => {
             let (s, c) = x.sin_cos();
-            let a = axis;
-            let t = 1.0 - c;
-            // Rodrigues' formula, expanded to avoid temporaries.
-            let r = Matrix3::new(
-                c + t * a.x * a.x,
-                t * a.x * a.y - s * a.z,
-                t * a.x * a.z + s * a.y,
-                t * a.x * a.y + s * a.z,
-                c + t * a.y * a.y,
-                t * a.y * a.z - s * a.x,
-                t * a.x * a.z - s * a.y,
-                t * a.y * a.z + s * a.x,
-                c + t * a.z * a.z,
-            );
-            Se3::new(placement.rotation * r, placement.translation)
+            let p = &placement.rotation;
+            let rotation = match principal_axis(axis) {
+                Some((0, sign)) => rotate_about_principal::<1, 2>(p, sign * s, c),
+                Some((1, sign)) => rotate_about_principal::<2, 0>(p, sign * s, c),
+                Some((_, sign)) => rotate_about_principal::<0, 1>(p, sign * s, c),
+                None => p * axis_angle(axis, s, c),
+            };
+            Se3::new(rotation, placement.translation)
         }
         BodyJoint::Prismatic { axis } => Se3::new(
             placement.rotation,
             placement.translation + placement.rotation * (axis * x),
         ),
         BodyJoint::Free => *placement,
+    }
+}
+
+/// The motion subspace column of 1-DOF body with pose `m` (in the world), in world axes: the
+/// joint axis is a column of the rotation for a principal axis, so no product is needed.
+#[inline]
+pub(crate) fn world_joint_column(m: &Se3, joint: &BodyJoint) -> Motion {
+    match joint {
+        BodyJoint::Revolute { axis } => {
+            let ang = match principal_axis(axis) {
+                Some((k, sign)) => m.rotation.column(k) * sign,
+                None => m.rotation * axis,
+            };
+            Motion::new(m.translation.cross(&ang), ang)
+        }
+        BodyJoint::Prismatic { axis } => Motion::new(m.rotation * axis, Vector3::zeros()),
+        BodyJoint::Free => Motion::ZERO,
     }
 }
 
@@ -122,30 +178,6 @@ pub fn link_pose(robot: &Robot, data: &Data, link: usize) -> Se3 {
     data.world_from_body[l.body].compose(&l.placement)
 }
 
-/// Fills `data.world_s` for the bodies on the path from `body` to the root; the columns of other
-/// bodies are left as they were.
-fn world_columns_to_root(robot: &Robot, data: &mut Data, body: usize) {
-    let mut i = Some(body);
-    while let Some(b) = i {
-        let m = data.world_from_body[b];
-        match robot.bodies[b].joint {
-            BodyJoint::Free => {
-                for k in 0..6 {
-                    let mut e = Motion::ZERO;
-                    if k < 3 {
-                        e.lin[k] = 1.0;
-                    } else {
-                        e.ang[k - 3] = 1.0;
-                    }
-                    data.world_s[k] = m.act_motion(&e);
-                }
-            }
-            ref j => data.world_s[body_col(b)] = m.act_motion(&joint_axis(j)),
-        }
-        i = robot.bodies[b].parent;
-    }
-}
-
 /// The 6 x nv Jacobian of a point of `link` (`point` in the link frame): rows 0..3 map `v` to the
 /// point's velocity, rows 3..6 to the link's angular velocity, both in world axes. Updates the
 /// poses of the link's ancestors only; the result is `data.jacobian`.
@@ -159,21 +191,29 @@ pub fn jacobian<'d>(
     let body = robot.links[link].body;
     chain_kinematics(robot, data, q, body);
     let p = link_pose(robot, data, link).act_point(point);
-    world_columns_to_root(robot, data, body);
-    data.jacobian.fill(0.0);
-    let mut i = Some(body);
-    while let Some(b) = i {
-        let c0 = body_col(b);
-        let n = if b == 0 { 6 } else { 1 };
-        for c in c0..c0 + n {
-            let s = data.world_s[c];
-            let lin = s.lin + s.ang.cross(&p);
-            for r in 0..3 {
-                data.jacobian[(r, c)] = lin[r];
-                data.jacobian[(r + 3, c)] = s.ang[r];
+    // Column-major 6 x nv: column c is js[6c..6c + 6], linear rows first.
+    let js = data.jacobian.as_mut_slice();
+    js.fill(0.0);
+    for &b in &data.path {
+        let m = &data.world_from_body[b];
+        if b == 0 {
+            // Base-frame linear velocity moves every point alike; base angular velocity w about
+            // the base origin p0 moves the point by w x (p - p0).
+            let r = p - m.translation;
+            for k in 0..3 {
+                let e = m.rotation.column(k);
+                let lin = e.cross(&r);
+                js[6 * k..6 * k + 3].copy_from_slice(e.as_slice());
+                js[6 * (k + 3)..6 * (k + 3) + 3].copy_from_slice(lin.as_slice());
+                js[6 * (k + 3) + 3..6 * (k + 4)].copy_from_slice(e.as_slice());
             }
+        } else {
+            let s = world_joint_column(m, &robot.bodies[b].joint);
+            let lin = s.lin + s.ang.cross(&p);
+            let c = body_col(b);
+            js[6 * c..6 * c + 3].copy_from_slice(lin.as_slice());
+            js[6 * c + 3..6 * c + 6].copy_from_slice(s.ang.as_slice());
         }
-        i = robot.bodies[b].parent;
     }
     &data.jacobian
 }

@@ -18,7 +18,7 @@ mod rnea;
 
 use nalgebra::{DMatrix, DVector, Matrix6, Vector3};
 
-use crate::model::spatial::{Force, Inertia, Motion, Se3};
+use crate::model::spatial::{Force, InertiaAtOrigin, Motion, Se3};
 use crate::model::Robot;
 
 pub use aba::aba;
@@ -45,8 +45,9 @@ pub struct Data {
     pub v: Vec<Motion>,
     pub a: Vec<Motion>,
     pub f: Vec<Force>,
-    /// Composite (subtree) inertias in the world frame, after [`crba`] or the CoM functions.
-    pub composite: Vec<Inertia>,
+    /// Composite (subtree) inertias about the world origin, after [`crba`] or
+    /// [`centroidal_momentum_matrix`]; [`com_jacobian`] updates only their masses and first moments.
+    pub composite: Vec<InertiaAtOrigin>,
     /// Motion subspace columns in the world frame, one per velocity coordinate.
     pub world_s: Vec<Motion>,
     /// Joint-space mass matrix (`nv x nv`, both triangles), after [`crba`].
@@ -83,7 +84,7 @@ impl Data {
             v: vec![Motion::ZERO; nb],
             a: vec![Motion::ZERO; nb],
             f: vec![Force::ZERO; nb],
-            composite: vec![Inertia::ZERO; nb],
+            composite: vec![InertiaAtOrigin::ZERO; nb],
             world_s: vec![Motion::ZERO; nv],
             mass_matrix: DMatrix::zeros(nv, nv),
             tau: DVector::zeros(nv),

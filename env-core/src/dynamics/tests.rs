@@ -210,3 +210,65 @@ fn com_jacobian_and_centroidal_momentum_match_direct_sums() {
     let e = 0.5 * vv.dot(&(&m * &vv));
     assert!((e - kinetic_energy(&robot, &mut data, &q, &v)).abs() < 1e-10 * e);
 }
+
+#[test]
+fn principal_axis_joint_transforms_match_the_axis_angle_rotation() {
+    use nalgebra::{Rotation3, Unit};
+    let placement = Se3::from_xyz_rpy([0.1, -0.2, 0.3], [0.3, -0.5, 0.9]);
+    let axes = [
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        -Vector3::x(),
+        -Vector3::y(),
+        -Vector3::z(),
+        Vector3::new(0.6, 0.0, 0.8),
+    ];
+    for axis in axes {
+        for x in [-2.5, -0.3, 0.0, 0.7, 3.0] {
+            let joint = crate::model::BodyJoint::Revolute { axis };
+            let m = kinematics::joint_transform(&placement, &joint, x);
+            let r = Rotation3::from_axis_angle(&Unit::new_normalize(axis), x);
+            let expect = placement.rotation * r.matrix();
+            assert!(
+                (m.rotation - expect).abs().max() < 1e-15,
+                "axis {axis:?}, x {x}"
+            );
+            assert_eq!(m.translation, placement.translation);
+            // The world-frame subspace column is the rotated axis through the joint origin.
+            let s = kinematics::world_joint_column(&m, &joint);
+            let ang = m.rotation * axis;
+            assert!((s.ang - ang).norm() < 1e-15);
+            assert!((s.lin - m.translation.cross(&ang)).norm() < 1e-15);
+        }
+    }
+}
+
+#[test]
+fn inertias_about_the_origin_sum_like_rigid_bodies() {
+    use crate::model::spatial::{InertiaAtOrigin, Motion};
+    let a = Inertia {
+        mass: 2.0,
+        com: Vector3::new(0.1, -0.2, 0.3),
+        inertia_com: nalgebra::Matrix3::new(0.3, 0.01, 0.02, 0.01, 0.2, 0.03, 0.02, 0.03, 0.4),
+    };
+    let b = Inertia {
+        mass: 0.5,
+        com: Vector3::new(-0.4, 0.1, 0.0),
+        inertia_com: nalgebra::Matrix3::new(0.05, 0.0, 0.01, 0.0, 0.04, 0.0, 0.01, 0.0, 0.03),
+    };
+    let (ma, mb) = (
+        Se3::from_xyz_rpy([0.3, -0.1, 0.5], [0.4, -0.7, 1.1]),
+        Se3::from_xyz_rpy([-0.2, 0.6, 0.1], [-1.2, 0.2, 0.3]),
+    );
+    let mut sum = InertiaAtOrigin::from_inertia(&ma, &a);
+    sum += InertiaAtOrigin::from_inertia(&mb, &b);
+    let expect = ma.act_inertia(&a).add(&mb.act_inertia(&b));
+    let back = sum.to_inertia();
+    assert!((back.mass - expect.mass).abs() < 1e-15);
+    assert!((back.com - expect.com).norm() < 1e-15);
+    assert!((back.inertia_com - expect.inertia_com).abs().max() < 1e-14);
+    let v = Motion::new(Vector3::new(0.3, -1.0, 2.0), Vector3::new(-0.7, 0.4, 1.5));
+    let (f, g) = (sum.mul_motion(&v), expect.mul_motion(&v));
+    assert!((f.lin - g.lin).norm() < 1e-13 && (f.ang - g.ang).norm() < 1e-13);
+}

@@ -291,3 +291,85 @@ impl Inertia {
         0.5 * v.dot(&self.mul_motion(v))
     }
 }
+
+/// A rigid-body inertia about the frame origin: mass `m`, first moment `h = m c` and rotational
+/// inertia `I_o = I_c - m [c]^2` (Featherstone's form). Subtrees in one frame combine by plain
+/// sums, so composite-inertia passes need no centre-of-mass shifts or divisions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InertiaAtOrigin {
+    pub mass: f64,
+    pub first_moment: Vector3<f64>,
+    pub rotational: Matrix3<f64>,
+}
+
+impl Default for InertiaAtOrigin {
+    fn default() -> Self {
+        Self::ZERO
+    }
+}
+
+impl InertiaAtOrigin {
+    pub const ZERO: InertiaAtOrigin = InertiaAtOrigin {
+        mass: 0.0,
+        first_moment: Vector3::new(0.0, 0.0, 0.0),
+        rotational: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// The child-frame inertia `i` expressed about the origin of the parent frame of `m`.
+    #[inline]
+    pub fn from_inertia(m: &Se3, i: &Inertia) -> InertiaAtOrigin {
+        let c = m.act_point(&i.com);
+        let r = &m.rotation;
+        let rot_com = r * i.inertia_com * r.transpose();
+        // -m [c]^2 = m (|c|^2 1 - c c^T).
+        let mut rotational = rot_com - c * (c.transpose() * i.mass);
+        let d = i.mass * c.norm_squared();
+        rotational[(0, 0)] += d;
+        rotational[(1, 1)] += d;
+        rotational[(2, 2)] += d;
+        InertiaAtOrigin {
+            mass: i.mass,
+            first_moment: c * i.mass,
+            rotational,
+        }
+    }
+
+    /// The centre of mass, or the origin for a massless inertia.
+    #[inline]
+    pub fn com(&self) -> Vector3<f64> {
+        if self.mass > 0.0 {
+            self.first_moment / self.mass
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// Momentum of the body moving with twist `v`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            lin: v.lin * self.mass - self.first_moment.cross(&v.ang),
+            ang: self.rotational * v.ang + self.first_moment.cross(&v.lin),
+        }
+    }
+
+    /// The same inertia as an [`Inertia`] (about its centre of mass).
+    pub fn to_inertia(&self) -> Inertia {
+        let c = self.com();
+        let s = skew(&c);
+        Inertia {
+            mass: self.mass,
+            com: c,
+            inertia_com: self.rotational + s * s * self.mass,
+        }
+    }
+}
+
+impl std::ops::AddAssign for InertiaAtOrigin {
+    #[inline]
+    fn add_assign(&mut self, o: InertiaAtOrigin) {
+        self.mass += o.mass;
+        self.first_moment += o.first_moment;
+        self.rotational += o.rotational;
+    }
+}
