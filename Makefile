@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 export PYO3_PYTHON := $(abspath $(PY))
 export VIRTUAL_ENV := $(abspath $(VENV))
 
-.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust bench-dynamics clean
+.PHONY: demo test develop rust-test lint fmt py-test bench bench-rust bench-dynamics envpool-venv clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -47,6 +47,11 @@ bench-rust:
 bench: develop
 	$(PY) evals/bench_step.py
 	$(PY) evals/bench_vector.py
+
+# EnvPool (the reference of evals/bench_vector.py) pins an older numpy: it gets a venv of its own.
+envpool-venv:
+	$(PYTHON) -m venv .venv-envpool
+	.venv-envpool/bin/pip install -q envpool
 
 bench-dynamics: develop
 	$(PY) -m pip install -q cmeel-eigen cmeel-urdfdom-headers

@@ -1,18 +1,27 @@
-"""Batched throughput: geta's Rust vector env against gymnasium's vector envs, in the same run.
+"""Batched throughput: geta's Rust vector env against gymnasium's vector envs, MuJoCo and EnvPool.
 
-For each geta env it prints env steps/s and simulated seconds per wall second for num_envs in
-{1, 16, 256} and num_threads in {1, 2}, next to gymnasium's SyncVectorEnv and AsyncVectorEnv of the same
-env and MuJoCo's Humanoid-v5 under SyncVectorEnv. Each row's ratio is against SyncVectorEnv of the same
-geta env at the same num_envs, measured in this run.
+For every env id geta registers (``geta._native.ENV_IDS``: new envs join the table by themselves) it
+prints env steps/s and simulated seconds per wall second for num_envs in {1, 16, 256} and num_threads in
+{1, 2}, next to gymnasium's SyncVectorEnv and AsyncVectorEnv of the same env. In the same run it measures
+MuJoCo's Humanoid-v5 under SyncVectorEnv and EnvPool's Humanoid-v4 (C++ threads; both with
+``terminate_when_unhealthy=False``, so the fallen humanoids keep simulating) from a separate venv,
+``.venv-envpool`` (EnvPool pins older numpy; ``make envpool-venv`` or this script creates it, and the
+rows are skipped with the reason when it will not install). Every batch steps zero actions with
+autoreset on. Ratios are against SyncVectorEnv of the same env and num_envs, and 2-thread over 1-thread
+rates, all measured in this run.
 
-    python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256]
+    python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
+import sys
 import time
 from functools import partial
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -21,11 +30,32 @@ from gymnasium.vector import AsyncVectorEnv, SyncVectorEnv
 import geta  # noqa: F401
 from geta import _native
 
-GETA_ENVS = [
-    ("geta/SagittalCylinder-v0", {"feet": "flat"}),
-    ("geta/SagittalCylinder-v0", {"feet": "geta"}),
-    ("geta/FrontalBalance-v0", {}),
-]
+ROOT = Path(__file__).resolve().parent.parent
+ENVPOOL_VENV = ROOT / ".venv-envpool"
+# Variants worth a row of their own; any other env id is measured with its defaults.
+VARIANTS = {"geta/SagittalCylinder-v0": [{"feet": "flat"}, {"feet": "geta"}]}
+# AsyncVectorEnv starts one process per env: beyond this the 2-core machine only measures contention.
+MAX_ASYNC = 16
+
+ENVPOOL_SCRIPT = """
+import json, sys, time
+import numpy as np
+import envpool
+n, threads, seconds = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+env = envpool.make_gymnasium(
+    "Humanoid-v4", num_envs=n, batch_size=n, num_threads=threads, seed=0, terminate_when_unhealthy=False
+)
+actions = np.zeros((n, *env.action_space.shape[-1:]))
+env.reset()
+for _ in range(3):
+    env.step(actions)
+steps, t0 = 0, time.perf_counter()
+while (elapsed := time.perf_counter() - t0) < seconds:
+    for _ in range(10):
+        env.step(actions)
+    steps += 10
+print(json.dumps({"rate": steps * n / elapsed, "version": envpool.__version__}))
+"""
 
 
 def rate(env, seconds: float) -> float:
@@ -42,38 +72,120 @@ def rate(env, seconds: float) -> float:
     return steps * env.num_envs / elapsed
 
 
+def geta_cases() -> list[tuple[str, dict]]:
+    return [(env_id, kw) for env_id in _native.ENV_IDS for kw in VARIANTS.get(env_id, [{}])]
+
+
+def envpool_python() -> tuple[Path | None, str]:
+    """The envpool venv's interpreter (creating the venv if needed), or None and the reason."""
+    python = ENVPOOL_VENV / "bin" / "python"
+    if not python.exists():
+        print(f"creating {ENVPOOL_VENV} for EnvPool ...", file=sys.stderr)
+        made = subprocess.run(
+            [sys.executable, "-m", "venv", str(ENVPOOL_VENV)], capture_output=True, text=True
+        )
+        if made.returncode != 0:
+            return None, f"cannot create {ENVPOOL_VENV}: {made.stderr.strip()[-200:]}"
+    check = subprocess.run([str(python), "-c", "import envpool"], capture_output=True, text=True)
+    if check.returncode != 0:
+        pip = subprocess.run(
+            [str(python), "-m", "pip", "install", "-q", "envpool"], capture_output=True, text=True
+        )
+        if pip.returncode != 0:
+            return None, f"envpool will not install: {pip.stderr.strip().splitlines()[-1:]}"
+        check = subprocess.run([str(python), "-c", "import envpool"], capture_output=True, text=True)
+        if check.returncode != 0:
+            return None, f"envpool does not import: {check.stderr.strip().splitlines()[-1:]}"
+    return python, ""
+
+
+def envpool_rate(python: Path, n: int, threads: int, seconds: float) -> tuple[float | None, str]:
+    run = subprocess.run(
+        [str(python), "-c", ENVPOOL_SCRIPT, str(n), str(threads), str(seconds)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    if run.returncode != 0:
+        return None, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed"
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    return out["rate"], out["version"]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0)
     parser.add_argument("--envs", default="1,16,256")
+    parser.add_argument("--no-envpool", action="store_true", help="skip the EnvPool rows")
     args = parser.parse_args()
     sizes = [int(s) for s in args.envs.split(",")]
     threads = [t for t in (1, 2) if t <= _native.MAX_THREADS]
+    notes = []
 
-    print("| env | num_envs | vectorizer | threads | steps/s | sim s / wall s | ratio vs Sync |")
-    print("|---|---|---|---|---|---|---|")
-    for env_id, kwargs in GETA_ENVS:
-        name = f"{env_id} {kwargs}" if kwargs else env_id
+    print("| env | num_envs | vectorizer | threads | steps/s | sim s / wall s | vs Sync | 2t / 1t |")
+    print("|---|---|---|---|---|---|---|---|")
+
+    def row(name, n, vectorizer, t, r, dt, sync=None, one=None):
+        vs = f"{r / sync:.1f}x" if sync else ""
+        scale = f"{r / one:.2f}" if one else ""
+        print(
+            f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.0f} | {vs} | {scale} |", flush=True
+        )
+
+    for env_id, kwargs in geta_cases():
+        name = env_id + "".join(f" {k}={v}" for k, v in kwargs.items())
+        dt = gym.make(env_id, **kwargs).unwrapped.dt
         for n in sizes:
-            dt = gym.make(env_id, **kwargs).unwrapped.dt
             sync = rate(SyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n), args.seconds)
-            rows = [("SyncVectorEnv", 1, sync)]
-            if n <= 16:
+            row(name, n, "gymnasium SyncVectorEnv", 1, sync, dt)
+            if n <= MAX_ASYNC:
                 async_env = AsyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n)
-                rows.append(("AsyncVectorEnv", n, rate(async_env, args.seconds)))
+                row(name, n, "gymnasium AsyncVectorEnv", n, rate(async_env, args.seconds), dt, sync)
                 async_env.close()
+            one = None
             for t in threads:
                 env = gym.make_vec(
                     env_id, n, vectorization_mode="vector_entry_point", num_threads=t, copy=False, **kwargs
                 )
-                rows.append(("geta (Rust)", t, rate(env, args.seconds)))
-            for vectorizer, t, r in rows:
-                print(f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.1f} | {r / sync:.2f} |")
-    for n in sizes[:2]:
+                r = rate(env, args.seconds)
+                one = one or r
+                row(name, n, "geta (Rust)", t, r, dt, sync, one if t > 1 else None)
+                env.close()
+
+    for n in sizes:
         humanoid = SyncVectorEnv([partial(gym.make, "Humanoid-v5", terminate_when_unhealthy=False)] * n)
-        r = rate(humanoid, args.seconds)
         dt = humanoid.envs[0].unwrapped.dt
-        print(f"| MuJoCo Humanoid-v5 | {n} | SyncVectorEnv | 1 | {r:,.0f} | {r * dt:,.1f} | |")
+        row("MuJoCo Humanoid-v5", n, "gymnasium SyncVectorEnv", 1, rate(humanoid, args.seconds), dt)
+        humanoid.close()
+
+    if args.no_envpool:
+        notes.append("EnvPool rows skipped (--no-envpool)")
+    else:
+        python, reason = envpool_python()
+        if python is None:
+            notes.append(f"EnvPool rows skipped: {reason}")
+        else:
+            for n in sizes:
+                one = None
+                for t in threads:
+                    r, version = envpool_rate(python, n, t, args.seconds)
+                    if r is None:
+                        notes.append(f"EnvPool Humanoid-v4 n={n} threads={t} skipped: {version}")
+                        continue
+                    one = one or r
+                    # Humanoid-v4: 5 MuJoCo steps of 3 ms per env step, as Humanoid-v5.
+                    row(
+                        f"EnvPool {version} Humanoid-v4",
+                        n,
+                        "EnvPool (C++)",
+                        t,
+                        r,
+                        0.015,
+                        None,
+                        one if t > 1 else None,
+                    )
+    for note in notes:
+        print(f"\n{note}")
 
 
 if __name__ == "__main__":

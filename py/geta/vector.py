@@ -237,13 +237,14 @@ class GetaVectorEnv(VectorEnv):
     def _infos(self, table: np.ndarray, mask: np.ndarray) -> dict[str, Any]:
         """gymnasium's batched infos: one array per key, and its `_key` mask of the envs that report it
         (the others hold zeros, as gymnasium's vector envs fill them)."""
+        columns = table.T.copy()  # one copy for every key: each key's array is a row of it
+        if not mask.all():
+            columns[:, ~mask] = 0.0
+        reported = mask.copy()
+        reported.flags.writeable = False  # shared by every key
         infos: dict[str, Any] = {}
-        some = not mask.all()
-        for j, key in enumerate(self._info_keys):
-            column = table[:, j] != 0.0 if key == "diverged" else table[:, j].copy()
-            if some:
-                column[~mask] = 0
-            infos[key], infos[f"_{key}"] = column, mask.copy()
+        for key, column in zip(self._info_keys, columns, strict=True):
+            infos[key], infos[f"_{key}"] = (column != 0.0 if key == "diverged" else column), reported
         return infos
 
     def __repr__(self) -> str:

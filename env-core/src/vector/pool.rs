@@ -18,9 +18,11 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// How long an idle worker spins before parking: longer than the gap between two `step` calls of a
-/// Python training loop, short enough not to burn a core when the batch is left alone.
+/// How long an idle worker waits before parking: longer than the gap between two `step` calls of a
+/// Python training loop, short enough not to burn a core when the batch is left alone. It busy-spins
+/// for the first `BUSY`, then yields the core to whatever else is runnable (a policy's forward pass).
 const SPIN: Duration = Duration::from_micros(200);
+const BUSY: Duration = Duration::from_micros(30);
 /// Ranges per thread: enough to balance uneven envs (resets, terminations), few enough to stay
 /// contiguous.
 const CHUNKS_PER_THREAD: usize = 4;
@@ -104,11 +106,18 @@ impl Shared {
                     break e;
                 }
                 spins = spins.wrapping_add(1);
-                if spins % 64 == 0 && start.elapsed() > SPIN {
-                    if let Some(e) = self.park(seen) {
-                        break e;
+                if spins % 64 == 0 {
+                    let waited = start.elapsed();
+                    if waited > SPIN {
+                        if let Some(e) = self.park(seen) {
+                            break e;
+                        }
+                        return;
                     }
-                    return;
+                    if waited > BUSY {
+                        std::thread::yield_now();
+                        continue;
+                    }
                 }
                 std::hint::spin_loop();
             };
