@@ -176,8 +176,7 @@ class Viewer:
 
     def _rebuild(self, rows: np.ndarray) -> None:
         for node in self._nodes:
-            for h in node["handles"]:
-                h.remove()
+            node["root"].remove()  # with its children
         self._nodes = [self._create(k, row) for k, row in enumerate(rows)]
 
     def _create(self, k: int, row: np.ndarray) -> dict:
