@@ -94,6 +94,9 @@ struct Frame<'a> {
     ground: Option<Ground>,
     /// The checker's grid directions in the ground plane.
     ground_axes: (V, V),
+    /// 1 / checker tile side, 1 / (fog end − fog start).
+    inv_tile: f64,
+    inv_fog_span: f64,
     /// The two checker colors lit once: the plane has one normal, so one Lambert factor.
     ground_colors: [Rgb; 2],
     lighting: Lighting,
@@ -268,6 +271,8 @@ impl Renderer {
                 .ground
                 .map(|g| plane_axes(&g.normal))
                 .unwrap_or((V::x(), V::y())),
+            inv_tile: scene.ground.map_or(1.0, |g| 1.0 / g.tile),
+            inv_fog_span: scene.ground.map_or(1.0, |g| 1.0 / (g.fog[1] - g.fog[0])),
             ground_colors: scene
                 .ground
                 .map(|g| {
@@ -686,15 +691,16 @@ impl Frame<'_> {
                 let p = self.eye + d * t;
                 let rel = p - g.point;
                 let (e1, e2) = &self.ground_axes;
-                let u = floor_i64(rel.dot(e1) / g.tile);
-                let v = floor_i64(rel.dot(e2) / g.tile);
+                // Multiplying by the inverses saves three divisions per ground pixel.
+                let u = floor_i64(rel.dot(e1) * self.inv_tile);
+                let v = floor_i64(rel.dot(e2) * self.inv_tile);
                 let base = self.ground_colors[((u + v) & 1) as usize];
                 let c = base.map(|x| x * ground_light);
                 let dist2 = t * t * dd;
                 if dist2 <= g.fog[0] * g.fog[0] {
                     return c;
                 }
-                let fog = ((dist2.sqrt() - g.fog[0]) / (g.fog[1] - g.fog[0])).clamp(0.0, 1.0);
+                let fog = ((dist2.sqrt() - g.fog[0]) * self.inv_fog_span).clamp(0.0, 1.0);
                 mix(c, l.sky_horizon, fog)
             }
             k => {
