@@ -109,3 +109,9 @@ def test_record_video_writes_an_mp4_on_the_cpu(tmp_path):
     env.close()
     videos = list(tmp_path.glob("*.mp4"))
     assert len(videos) == 1 and videos[0].stat().st_size > 1000
+    import imageio.v3 as iio
+
+    # Real time: one frame per 2 ms control step, the reset frame and 60 steps.
+    assert iio.immeta(videos[0])["fps"] == env.metadata["render_fps"] == 500
+    frames = iio.imread(videos[0])
+    assert frames.shape[0] == 61 and frames.shape[1:] == (96, 96, 3)

@@ -172,3 +172,22 @@ def test_the_viewer_shows_the_robot_in_headless_chromium(tmp_path):
     assert orange > 2000 and blue > 300, (orange, blue)
     assert orange_and_blue(blank[middle]) == (0, 0)
     assert np.mean(np.any(shot[middle] != blank[middle], axis=2)) > 0.05
+
+
+def test_replay_in_the_viewer_feeds_every_state(tmp_path):
+    pytest.importorskip("viser")
+    from geta.viewer import Viewer
+
+    path, *_ = record(tmp_path, steps=30)
+    viewer = Viewer(port=free_port(), max_fps=1000.0)
+    try:
+        assert geta.replay(path, viewer=viewer, realtime=False) is viewer
+        ep = load(path)
+        np.testing.assert_allclose(viewer._history["cylinder_speed"], ep["info"]["cylinder_speed"])
+        np.testing.assert_allclose(viewer._times, ep["time"])
+        # The last state's primitives are in the scene: one node per row.
+        assert len(viewer._nodes) == int((ep["primitives"][-1][:, 0] >= 0).sum())
+        with pytest.raises(ValueError, match=r"shape \(n, 15\)"):
+            viewer.show(np.zeros((3, 4)))
+    finally:
+        viewer.close()
