@@ -1,8 +1,11 @@
 //! Frame time of the CPU renderer at the envs' default 480×480.
 //!
 //! Anchor (same run): filling the 480×480×3 frame with a constant color, the least any renderer
-//! must do per frame. Printed after the criterion groups: ms/frame of each scene and its ratio
-//! to the anchor.
+//! must do per frame. Printed after the criterion groups: ms/frame of each scene (wall clock, and
+//! on-CPU from Linux's schedstat, which a loaded shared machine does not inflate) and its ratio to
+//! the anchor. Scenes: the planar model (4 primitives), and a humanoid-sized one: a striped
+//! cylinder, a figure of 14 capsule limbs and 2 box feet, and a translucent ghost of the same
+//! figure (33 primitives) over the checkered floor.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use env_core::render::{Camera, Material, Renderer, Scene, WorldFrame};
@@ -103,16 +106,33 @@ fn humanoid_scene() -> Scene {
     s
 }
 
-/// Mean time per call of `f` over about `budget`.
-fn time_per_call(budget: Duration, mut f: impl FnMut()) -> Duration {
+/// Nanoseconds this thread has spent on a CPU (Linux's schedstat), if the kernel tells. On a
+/// shared machine wall-clock time also counts the time other processes held the core.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Mean wall-clock and (if known) on-CPU time per call of `f` over about `budget`.
+fn time_per_call(budget: Duration, mut f: impl FnMut()) -> (Duration, Option<Duration>) {
     f();
+    let cpu0 = thread_cpu_ns();
     let start = Instant::now();
     let mut n = 0u32;
     while start.elapsed() < budget {
         f();
         n += 1;
     }
-    start.elapsed() / n
+    let wall = start.elapsed() / n;
+    let cpu = cpu0
+        .zip(thread_cpu_ns())
+        .map(|(a, b)| Duration::from_nanos((b - a) / n as u64));
+    (wall, cpu)
+}
+
+fn cpu_note(cpu: Option<Duration>) -> String {
+    cpu.map(|c| format!(" ({:.3} ms on-CPU)", c.as_secs_f64() * 1e3))
+        .unwrap_or_default()
 }
 
 fn bench(c: &mut Criterion) {
@@ -148,15 +168,16 @@ fn bench(c: &mut Criterion) {
 
     // The summary: the same measurements interleaved, as ratios to the anchor of this run.
     let budget = Duration::from_millis(1500);
-    let anchor = time_per_call(budget, || {
+    let (anchor, anchor_cpu) = time_per_call(budget, || {
         for px in fill.chunks_exact_mut(3) {
             px.copy_from_slice(black_box(&[120, 160, 200]));
         }
         black_box(&fill);
     });
     println!(
-        "anchor (fill 480x480x3): {:.3} ms/frame",
-        anchor.as_secs_f64() * 1e3
+        "anchor (fill 480x480x3): {:.3} ms/frame{}",
+        anchor.as_secs_f64() * 1e3,
+        cpu_note(anchor_cpu)
     );
     for (name, scene, cam, parallel) in [
         ("planar_side", &planar, &side, false),
@@ -174,13 +195,20 @@ fn bench(c: &mut Criterion) {
         ),
     ] {
         renderer.set_parallel(parallel);
-        let t = time_per_call(budget, || {
+        let (t, cpu) = time_per_call(budget, || {
             black_box(renderer.render(scene, cam).unwrap()[0]);
         });
+        // A parallel frame runs on other threads too: only its wall-clock time means anything.
+        // Serial frames compare on-CPU times where known, which other processes do not inflate.
+        let (ratio, of) = match (cpu, anchor_cpu) {
+            (Some(c), Some(a)) if !parallel => (c.as_secs_f64() / a.as_secs_f64(), "on-CPU"),
+            _ => (t.as_secs_f64() / anchor.as_secs_f64(), "wall-clock"),
+        };
+        let cpu = if parallel { None } else { cpu };
         println!(
-            "{name}: {:.3} ms/frame, {:.1}x the anchor",
+            "{name}: {:.3} ms/frame{}, {ratio:.1}x the anchor ({of})",
             t.as_secs_f64() * 1e3,
-            t.as_secs_f64() / anchor.as_secs_f64()
+            cpu_note(cpu),
         );
     }
 }
