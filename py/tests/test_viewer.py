@@ -112,7 +112,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 def screenshot(url, path, tmp_path):
-    profile = tmp_path / f"profile-{path.stem}"
+    profile = tmp_path / f"profile-{path.stem}"  # a fresh profile each time: no cached page
     cmd = [
         CHROMIUM,
         "--headless",
@@ -160,14 +160,18 @@ def test_the_viewer_shows_the_robot_in_headless_chromium(tmp_path):
         # The panels got the info terms of every step (reset + 25).
         assert len(viewer._history["cylinder_speed"]) == 26
         empty.show(np.zeros((0, 15)), target=np.array([0.0, 0.0, 0.6]))
-        shot = screenshot(viewer.url, tmp_path / "robot.png", tmp_path)
+        middle = (slice(160, 620), slice(320, 620))
+        # On a loaded machine the page may be captured before the scene has arrived: try again.
+        for attempt in range(3):
+            shot = screenshot(viewer.url, tmp_path / f"robot{attempt}.png", tmp_path)
+            if min(orange_and_blue(shot[middle])) > 0:
+                break
         blank = screenshot(empty.url, tmp_path / "empty.png", tmp_path)
     finally:
         env.close()
         empty.close()
     assert shot.shape == blank.shape == (640, 960, 3) and shot.std() > 10
     # The middle of the canvas, clear of the GUI panels: the robot is there, and only grid without it.
-    middle = (slice(160, 620), slice(320, 620))
     orange, blue = orange_and_blue(shot[middle])
     assert orange > 2000 and blue > 300, (orange, blue)
     assert orange_and_blue(blank[middle]) == (0, 0)
