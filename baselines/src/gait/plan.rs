@@ -6,17 +6,28 @@ use env_core::envs::{register_gait_designer, CyclicGaitConfig, GaitPlan};
 use std::sync::Mutex;
 
 /// Random starts and seed of the env's plan: the least-energy success among them is the gait.
-pub const PLAN_STARTS: usize = 16;
+pub const PLAN_STARTS: usize = 12;
 pub const PLAN_SEED: u64 = 0;
 
-/// The gait problem of an env configuration: its nominal model, period, speed and sole.
+/// The plan keeps the contact this fraction of the sole inside the heel and the toe, a margin for
+/// the disturbances and model errors the env simulates.
+pub const SOLE_MARGIN: f64 = 0.25;
+
+/// The plan's friction coefficient is this fraction of the env's, so that planned impulses stay
+/// inside the simulated cones when the model is off.
+pub const FRICTION_MARGIN: f64 = 0.7;
+
+/// The gait problem of an env configuration: its nominal model, period, speed, and its sole
+/// shortened by [`SOLE_MARGIN`] and friction reduced by [`FRICTION_MARGIN`].
 pub fn gait_config(env: &CyclicGaitConfig) -> GaitConfig {
+    let mut impact = env.nominal_impact();
+    impact.mu *= FRICTION_MARGIN;
     GaitConfig {
-        impact: env.nominal_impact(),
+        impact,
         period: env.period,
         speed: env.speed,
-        heel_length: env.heel_length,
-        toe_length: env.toe_length,
+        heel_length: env.heel_length * (1.0 - SOLE_MARGIN),
+        toe_length: env.toe_length * (1.0 - SOLE_MARGIN),
         ..GaitConfig::default()
     }
 }
@@ -55,7 +66,8 @@ fn key(c: &GaitConfig) -> Key {
 /// The least-energy cyclic gait of `PLAN_STARTS` seeded starts, with the LQR gain.
 pub fn design_plan(env: &CyclicGaitConfig) -> Result<GaitPlan, GaitError> {
     let config = gait_config(env);
-    let k = key(&config);
+    let mut k = key(&config);
+    k.push(u64::from(env.approximate_gait));
     if let Some((_, plan)) = CACHE
         .lock()
         .expect("the plan cache is never poisoned")
@@ -70,18 +82,26 @@ pub fn design_plan(env: &CyclicGaitConfig) -> Result<GaitPlan, GaitError> {
         ..OptimizeOptions::default()
     };
     let out = optimize(&config, &options)?;
-    let best = out.least_energy().ok_or_else(|| GaitError::NoGait {
-        starts: PLAN_STARTS,
-        best_cost: out
-            .states
-            .iter()
-            .map(|s| s.cost)
-            .fold(f64::INFINITY, f64::min),
-    })?;
+    let least_cost = out
+        .states
+        .iter()
+        .filter(|s| s.violation < 1e-7)
+        .min_by(|a, b| a.cost.total_cmp(&b.cost));
+    let best = match (out.least_energy(), least_cost) {
+        (Some(best), _) => best,
+        (None, Some(approx)) if env.approximate_gait => approx,
+        _ => {
+            return Err(GaitError::NoGait {
+                starts: PLAN_STARTS,
+                best_cost: least_cost.map_or(f64::INFINITY, |s| s.cost),
+            })
+        }
+    };
     let plan = GaitPlan {
         gain: out.closed_loop.gain,
         initial_state: best.x,
         swing: best.swing,
+        cost: best.cost,
     };
     CACHE
         .lock()

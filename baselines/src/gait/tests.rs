@@ -190,3 +190,56 @@ fn penalty_method_also_converges() {
     }
     assert!(out.states.iter().all(|s| s.cost.is_finite()));
 }
+
+/// Runs `cycles` gait steps of the env under the baseline policy; returns the cylinder roll of each
+/// completed step and the env's final mean speed.
+fn walk(
+    config: env_core::envs::CyclicGaitConfig,
+    cycles: usize,
+    k: f64,
+    seed: u64,
+) -> (Vec<f64>, f64, usize) {
+    use env_core::env::Env;
+    let plan = design_plan(&config).unwrap();
+    let mut env = env_core::envs::CyclicGait::new(config.clone(), plan).unwrap();
+    let mut policy = CyclicGaitPolicy::new(&config, 1, k, k).unwrap();
+    env.reset(Some(seed)).unwrap();
+    let n = config.steps_per_period();
+    let mut rolls = Vec::new();
+    let mut last = 0.0;
+    let mut info = vec![0.0; env.spec().info_keys.len()];
+    for _ in 0..cycles * n + 1 {
+        let phase = if env.landing_pending() { 1.0 } else { 0.0 };
+        let a = policy.act_state(&env.state(), &env.step_start(), phase);
+        let before = env.landing_pending();
+        let out = env.step(&a).unwrap();
+        if before {
+            let roll = env.cylinder_angle() - env.state()[0] + env.step_start()[0];
+            rolls.push(roll - last);
+            last = roll;
+        }
+        if out.terminated || out.truncated {
+            env.info(&mut info);
+            eprintln!("ended after {} cycles: {:?}", rolls.len(), info);
+            break;
+        }
+    }
+    (rolls, env.mean_speed(), policy.fallbacks)
+}
+
+#[test]
+fn hundred_cycles_from_an_optimal_state_stay_cyclic() {
+    // The planning model (the linearized plant with the analog LQR loop) and the nominal
+    // parameters: every step rolls the cylinder θ̇0^d T = 0.1 rad.
+    let c = env_core::envs::CyclicGaitConfig {
+        dynamics: env_core::envs::Dynamics::Linear,
+        ..Default::default()
+    };
+    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, 1);
+    assert_eq!(rolls.len(), 100);
+    assert_eq!(fallbacks, 0);
+    for r in &rolls {
+        assert!((r - 0.1).abs() < 1e-4, "{r}");
+    }
+    assert!((mean - 0.2).abs() < 1e-4, "{mean}");
+}

@@ -37,6 +37,8 @@ pub struct GaitPlan {
     pub gain: SMatrix<f64, 2, 8>,
     pub initial_state: FlatState,
     pub swing: Vector3<f64>,
+    /// The cyclic cost E (3.32) of the planned state: below 1e-8 for an exact gait.
+    pub cost: f64,
 }
 
 /// Plans the gait of a configuration; the error says why no gait exists.
@@ -78,6 +80,12 @@ pub struct CyclicGaitConfig {
     pub max_residual_torque: f64,
     pub max_residual_force: f64,
     pub max_swing_rate: f64,
+    /// Accept the least-cost state as the plan when no exact cyclic gait exists (its cost is
+    /// `info["plan_cost"]`); otherwise such a request is an error.
+    pub approximate_gait: bool,
+    /// End the episode when a landing's impulses leave the friction cones (the foot would slip);
+    /// otherwise the impact is applied anyway and `info["impact_margin"]` is negative.
+    pub terminate_on_slip: bool,
     pub heel_length: f64,
     pub toe_length: f64,
     pub reset_noise_scale: f64,
@@ -103,6 +111,8 @@ impl Default for CyclicGaitConfig {
             max_residual_torque: 50.0,
             max_residual_force: 100.0,
             max_swing_rate: 2.0,
+            approximate_gait: false,
+            terminate_on_slip: true,
             heel_length: 0.055,
             toe_length: 0.197,
             reset_noise_scale: 0.0,
@@ -148,6 +158,8 @@ impl Configure for CyclicGaitConfig {
         "max_residual_torque",
         "max_residual_force",
         "max_swing_rate",
+        "approximate_gait",
+        "terminate_on_slip",
         "heel_length",
         "toe_length",
         "reset_noise_scale",
@@ -187,6 +199,8 @@ impl Configure for CyclicGaitConfig {
             "max_residual_torque" => self.max_residual_torque = f(value)?,
             "max_residual_force" => self.max_residual_force = f(value)?,
             "max_swing_rate" => self.max_swing_rate = f(value)?,
+            "approximate_gait" => self.approximate_gait = value.as_bool(key)?,
+            "terminate_on_slip" => self.terminate_on_slip = value.as_bool(key)?,
             "heel_length" => self.heel_length = f(value)?,
             "toe_length" => self.toe_length = f(value)?,
             "reset_noise_scale" => self.reset_noise_scale = f(value)?,
@@ -264,7 +278,7 @@ impl CyclicGaitConfig {
     }
 }
 
-pub const INFO_KEYS: [&str; 13] = [
+pub const INFO_KEYS: [&str; 14] = [
     "reward_alive",
     "reward_speed",
     "reward_effort",
@@ -276,6 +290,7 @@ pub const INFO_KEYS: [&str; 13] = [
     "cop",
     "normal_force",
     "impact_margin",
+    "plan_cost",
     "time",
     "diverged",
 ];
@@ -559,7 +574,7 @@ impl Env for CyclicGait {
         if self.landing_pending() {
             let w = self.plan.swing + Vector3::new(a[2], a[3], a[4]) * self.config.max_swing_rate;
             match self.land(&w) {
-                Ok(feasible) => slipped = !feasible,
+                Ok(feasible) => slipped = !feasible && self.config.terminate_on_slip,
                 Err(()) => {
                     self.ending = Some(Ending::Diverged);
                     return Ok(StepOutcome {
@@ -644,6 +659,7 @@ impl Env for CyclicGait {
             self.cop(),
             self.normal_force,
             self.impact_margin,
+            self.plan.cost,
             self.time,
             f64::from(u8::from(diverged)),
         ];
