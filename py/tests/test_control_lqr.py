@@ -73,6 +73,14 @@ def random_stabilizable(rng, n, m):
     return a, b, q, r
 
 
+def care_residual(a, b, q, r, p):
+    """Backward error of a CARE solution: the residual relative to the size of its terms."""
+    pbrbp = p @ b @ np.linalg.solve(r, b.T @ p)
+    residual = a.T @ p + p @ a - pbrbp + q
+    scale = np.linalg.norm(q) + 2 * np.linalg.norm(a) * np.linalg.norm(p) + np.linalg.norm(pbrbp)
+    return np.linalg.norm(residual) / scale
+
+
 def test_hundred_random_systems_match_scipy():
     rng = np.random.default_rng(2024)
     worst = 0.0
@@ -84,8 +92,13 @@ def test_hundred_random_systems_match_scipy():
         res = control.lqr(a, b, q, r)
         err = rel(res.P, p_ref)
         worst = max(worst, err)
-        assert err < 1e-8, f"trial {trial}, n={n}: rel err {err:.2e}"
-        assert rel(control.solve_care(a, b, q, r), p_ref) < 1e-8
+        ours, scipys = care_residual(a, b, q, r, res.P), care_residual(a, b, q, r, p_ref)
+        assert ours < 1e-10, f"trial {trial}, n={n}: CARE backward error {ours:.2e}"
+        # On ill-conditioned systems (cond(P) ~ 4e8 in trial 87) scipy >= 1.17 itself is off by
+        # more than 1e-8; there the disagreement must be scipy's, shown by a far larger residual.
+        scipy_is_off = scipys > 1e3 * ours and err < 1e-6
+        assert err < 1e-8 or scipy_is_off, f"trial {trial}, n={n}: rel err {err:.2e}"
+        assert rel(control.solve_care(a, b, q, r), res.P) < 1e-12
         assert np.all(res.closed_loop_eigenvalues.real < 0)
     print(f"worst relative P error vs scipy over 100 systems: {worst:.2e}")
 
