@@ -255,7 +255,8 @@ fn inertias_about_the_origin_sum_like_rigid_bodies() {
     let b = Inertia {
         mass: 0.5,
         com: Vector3::new(-0.4, 0.1, 0.0),
-        inertia_com: nalgebra::Matrix3::new(0.05, 0.0, 0.01, 0.0, 0.04, 0.0, 0.01, 0.0, 0.03),
+        // Principal axes: the diagonal fast path of `from_inertia`.
+        inertia_com: nalgebra::Matrix3::new(0.05, 0.0, 0.0, 0.0, 0.04, 0.0, 0.0, 0.0, 0.03),
     };
     let (ma, mb) = (
         Se3::from_xyz_rpy([0.3, -0.1, 0.5], [0.4, -0.7, 1.1]),

@@ -320,16 +320,37 @@ impl InertiaAtOrigin {
     pub fn from_inertia(m: &Se3, i: &Inertia) -> InertiaAtOrigin {
         let c = m.act_point(&i.com);
         let r = &m.rotation;
-        let rot_com = r * i.inertia_com * r.transpose();
-        // -m [c]^2 = m (|c|^2 1 - c c^T).
-        let mut rotational = rot_com - c * (c.transpose() * i.mass);
-        let d = i.mass * c.norm_squared();
-        rotational[(0, 0)] += d;
-        rotational[(1, 1)] += d;
-        rotational[(2, 2)] += d;
+        let j = &i.inertia_com;
+        // R J R^T, symmetric: only the upper triangle is formed. URDF inertias are mostly given
+        // in principal axes, where R J is a column scaling.
+        let rj = if j.m12 == 0.0 && j.m13 == 0.0 && j.m23 == 0.0 {
+            let mut rj = *r;
+            rj.column_mut(0).scale_mut(j.m11);
+            rj.column_mut(1).scale_mut(j.m22);
+            rj.column_mut(2).scale_mut(j.m33);
+            rj
+        } else {
+            r * j
+        };
+        let e = |a: usize, b: usize| rj.row(a).dot(&r.row(b));
+        let (xx, yy, zz) = (e(0, 0), e(1, 1), e(2, 2));
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        // Shifted to the origin: -m [c]^2 = m (|c|^2 1 - c c^T).
+        let (mc, d) = (c * i.mass, i.mass * c.norm_squared());
+        let rotational = Matrix3::new(
+            xx + d - mc.x * c.x,
+            xy - mc.x * c.y,
+            xz - mc.x * c.z,
+            xy - mc.x * c.y,
+            yy + d - mc.y * c.y,
+            yz - mc.y * c.z,
+            xz - mc.x * c.z,
+            yz - mc.y * c.z,
+            zz + d - mc.z * c.z,
+        );
         InertiaAtOrigin {
             mass: i.mass,
-            first_moment: c * i.mass,
+            first_moment: mc,
             rotational,
         }
     }
