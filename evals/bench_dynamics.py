@@ -6,10 +6,13 @@
    ``--pinocchio-exe``, which later runs reuse) against the headers and libraries the ``pin`` wheel
    ships (``cmeel.prefix``; the wheel has no Eigen or urdfdom headers, so ``cmeel-eigen`` and
    ``cmeel-urdfdom-headers`` must be installed too), and runs it on the geta humanoid: nanoseconds
-   per call, median and minimum over batches of 500 calls.
-2. Runs the criterion bench ``cargo bench -p env-core --bench dynamics`` and reads from
-   ``target/criterion`` its median and its fastest sample (time / iterations).
-3. Prints both ratios geta / Pinocchio per algorithm (the goal is <= 1.5) and the load average.
+   per call, median and minimum over batches of about 1 ms.
+2. Runs the criterion bench ``cargo bench -p env-core --bench dynamics`` (flat sampling: 200
+   samples of about 1 ms, like Pinocchio's batches) and reads from ``target/criterion`` its median
+   and its fastest sample (time / iterations).
+3. Times Pinocchio once more, and keeps its faster figure of the two runs that bracket geta's, so
+   that a change of machine load during the run errs against geta.
+4. Prints both ratios geta / Pinocchio per algorithm (the goal is <= 1.5) and the load average.
    On a shared machine the medians include time lost to other processes; the minima compare the
    least disturbed batches of both and are the steadier figure.
 
@@ -73,22 +76,24 @@ def build_pinocchio_bench(out_dir: pathlib.Path) -> pathlib.Path:
     return exe
 
 
-def pinocchio_times(urdf: str, repeats: int, exe: pathlib.Path | None) -> dict[str, dict[str, float]]:
-    with tempfile.TemporaryDirectory() as tmp:
-        if exe is None:
-            exe = build_pinocchio_bench(pathlib.Path(tmp))
-        elif not exe.is_file():
-            exe.parent.mkdir(parents=True, exist_ok=True)
-            built = build_pinocchio_bench(exe.parent)
-            built.rename(exe)
-        out = subprocess.run(
-            [str(exe), urdf, LINK, *map(str, POINT), str(repeats)], check=True, capture_output=True, text=True
-        ).stdout
+def pinocchio_exe(exe: pathlib.Path | None, tmp: pathlib.Path) -> pathlib.Path:
+    if exe is None:
+        return build_pinocchio_bench(tmp)
+    if not exe.is_file():
+        exe.parent.mkdir(parents=True, exist_ok=True)
+        build_pinocchio_bench(exe.parent).rename(exe)
+    return exe
+
+
+def pinocchio_times(exe: pathlib.Path, urdf: str, repeats: int) -> dict[str, dict[str, float]]:
+    out = subprocess.run(
+        [str(exe), urdf, LINK, *map(str, POINT), str(repeats)], check=True, capture_output=True, text=True
+    ).stdout
     return {k: v for k, v in json.loads(out).items() if k in ALGOS}
 
 
 def geta_times(quick: bool) -> dict[str, dict[str, float]]:
-    extra = ["--", "--warm-up-time", "1", "--measurement-time", "3"] if quick else []
+    extra = ["--", "--warm-up-time", "1"] if quick else []
     subprocess.run(["cargo", "bench", "-p", "env-core", "--bench", "dynamics", *extra], check=True, cwd=ROOT)
     times = {}
     for algo in ALGOS:
@@ -102,17 +107,21 @@ def geta_times(quick: bool) -> dict[str, dict[str, float]]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=200, help="batches of 500 calls per algorithm")
+    parser.add_argument("--repeats", type=int, default=200, help="batches of about 1 ms per algorithm")
     parser.add_argument("--pinocchio-exe", type=pathlib.Path, help="reuse (or build once into) this binary")
-    parser.add_argument("--quick", action="store_true", help="criterion: 1 s warm-up, 3 s measurement")
+    parser.add_argument("--quick", action="store_true", help="criterion: 1 s warm-up instead of 3 s")
     args = parser.parse_args()
     from geta.model import humanoid
 
     urdf = humanoid("flat").urdf_path
     load_before = os.getloadavg()[0]
-    pin_ns = pinocchio_times(urdf, args.repeats, args.pinocchio_exe)
-    geta_ns = geta_times(args.quick)
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = pinocchio_exe(args.pinocchio_exe, pathlib.Path(tmp))
+        pin_before = pinocchio_times(exe, urdf, args.repeats)
+        geta_ns = geta_times(args.quick)
+        pin_after = pinocchio_times(exe, urdf, args.repeats)
     load_after = os.getloadavg()[0]
+    pin_ns = {a: {k: min(pin_before[a][k], pin_after[a][k]) for k in ("median", "min")} for a in ALGOS}
     print(f"\nload average (1 min): {load_before:.2f} before, {load_after:.2f} after")
     print(f"{'':<28} {'---------- median ----------':>30} {'----------- min ------------':>30}")
     columns = f"{'geta ns':>10} {'Pinocchio':>10} {'ratio':>8}"

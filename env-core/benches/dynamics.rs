@@ -2,8 +2,9 @@
 //! Pinocchio's C++ on the same URDF and calls, and reports the ratio per algorithm (the anchor).
 
 use std::hint::black_box;
+use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use env_core::dynamics::{self, Data};
 use env_core::model::humanoid::{humanoid, Feet};
 use env_core::model::Robot;
@@ -57,6 +58,11 @@ fn bench(c: &mut Criterion) {
     let link = robot.link_index("l_foot").unwrap();
     let point = Vector3::new(0.1, 0.0, -0.075);
     let mut g = c.benchmark_group("dynamics");
+    // 200 samples of about 1 ms each, as evals/pinocchio_bench times Pinocchio: samples this short
+    // mostly fit in one scheduler slice, so on a loaded machine the medians of both compare.
+    g.sampling_mode(SamplingMode::Flat)
+        .sample_size(200)
+        .measurement_time(Duration::from_millis(200));
     let mut k = 0usize;
     let mut next = || {
         k = (k + 1) % N_STATES;

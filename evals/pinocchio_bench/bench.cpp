@@ -73,11 +73,18 @@ int main(int argc, char** argv) {
   J.setZero();
 
   double sink = 0.0;
-  // Per-call time of `repeats` batches: the median, and the minimum (the batch least disturbed by
-  // other processes, the robust figure on a loaded machine).
+  // Per-call time of `repeats` batches of about 1 ms each, as the criterion bench samples (flat
+  // sampling, 1 ms per sample): the median, and the minimum (the batch least disturbed by other
+  // processes, the robust figure on a loaded machine). Batches this short mostly fit in one
+  // scheduler slice, so on a loaded machine both sides lose time to other processes alike.
   auto time = [&](const std::function<void(int)>& call) {
     std::vector<double> per_call;
-    const int inner = 500;
+    // Warm-up of 20 ms, which also sizes the batches.
+    int calls = 0;
+    const auto w0 = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - w0 < std::chrono::milliseconds(20)) call(calls++ % n_states);
+    const double warm_ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - w0).count();
+    const int inner = std::max(1, (int)(1e6 * calls / warm_ns));
     for (int r = 0; r < repeats; ++r) {
       auto t0 = std::chrono::steady_clock::now();
       for (int k = 0; k < inner; ++k) call(k % n_states);
