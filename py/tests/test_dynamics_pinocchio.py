@@ -49,16 +49,17 @@ def spherical_as_revolute_triples(src: pathlib.Path, dst: pathlib.Path) -> None:
 
 
 def talos_urdf() -> pathlib.Path:
-    # example-robot-data (a cmeel wheel) installs its robots under cmeel.prefix/share, with no module.
+    # example-robot-data (a cmeel wheel, in the test extra) installs its robots under cmeel.prefix/share,
+    # with no module: the URDF is found in the distribution's file list, wherever a release puts it.
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
         pytest.skip("example-robot-data is not installed")
-    rel = "cmeel.prefix/share/example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
-    path = pathlib.Path(dist.locate_file(rel))
-    if not path.exists():
-        pytest.skip(f"example-robot-data ships no Talos URDF at {path}")
-    return path
+    found = [pathlib.Path(dist.locate_file(f)) for f in dist.files or [] if f.name == "talos_reduced.urdf"]
+    found = [f for f in found if f.is_file()]
+    if not found:
+        pytest.skip(f"example-robot-data {dist.version} ships no talos_reduced.urdf")
+    return found[0]
 
 
 @pytest.fixture(scope="module", params=["geta_flat", "geta_geta", "deepmimic", "talos"])
