@@ -12,6 +12,7 @@ ENVS: dict[str, tuple[str, int]] = {
     "geta/SagittalCylinder-v0": ("geta.envs:SagittalCylinderEnv", 5000),
     "geta/FrontalBalance-v0": ("geta.envs:FrontalBalanceEnv", 5000),
     "geta/CylinderBalance-v0": ("geta.envs:CylinderBalanceEnv", 10000),  # 20 s at 2 ms
+    "geta/CyclicGait-v0": ("geta.envs:CyclicGaitEnv", 25000),
 }
 
 

@@ -96,3 +96,93 @@ class LQRBalance:
         actions = self._native.act(batch, np.ascontiguousarray(start))
         self._started[:] = True
         return (actions[0] if single else actions), state
+
+
+class CyclicGait:
+    """The cyclic-gait optimizer of Zheng's chapter 3 (§3.4.3, spec §7.3), in Rust.
+
+    ``CyclicGait.optimize`` searches initial states x_s0 = [θ0, θ1, θ2, l, θ̇0, θ̇1, θ̇2, l̇] whose
+    single-support step (the LQR flow (3.7) over ``period``), swing-foot landing and impact (the
+    collision model (3.29) with the friction cones (3.20)) reproduce x_s0, while the cylinder rolls
+    ``speed · period`` per step (3.34) and the contact stays on the sole (3.33). Each random start runs
+    a Gauss-Newton SQP whose steps are QPs solved by clarabel (``method="sqp"``), or
+    Levenberg-Marquardt with penalties (``method="penalty"``).
+    """
+
+    @staticmethod
+    def optimize(
+        period: float = 0.5,
+        speed: float = 0.2,
+        n_starts: int = 20,
+        seed: int = 0,
+        params: dict[str, float] | None = None,
+        method: str = "sqp",
+        hip_mass: str = "split",
+    ):
+        """Optimal initial states from ``n_starts`` uniform random starts inside the bounds.
+
+        Args:
+            params: overrides of the nominal chapter-3 model (m0, I0, m1, I1, m2, I2, radius, l0, g)
+                and of ``mu`` (friction, default 1), ``heel_length`` and ``toe_length`` (the sole,
+                0.055 and 0.197 m); ``None`` means the chapter-3 values.
+
+        Returns:
+            A ``CyclicGaitResult`` with one row per converged start: ``states`` (n × 8), ``cost``
+            (E of (3.32)), ``energy`` (∫τ² dt of the ankle torque over a step), ``success`` (E < 1e-8
+            and the constraints hold), ``swing`` (the swing leg's pre-impact velocity), ``starts``,
+            ``seconds``, ``iterations`` and ``gain``.
+
+        Raises:
+            ValueError: a request no gait can meet (the speed, sole and bounds have no common point), or bad
+                arguments.
+        """
+        if isinstance(n_starts, bool) or not isinstance(n_starts, int) or n_starts < 1:
+            raise ValueError(f"n_starts must be an integer >= 1, got {n_starts!r}")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        if params is not None and not isinstance(params, dict):
+            raise TypeError(f"params must be a dict or None, got {type(params).__name__}")
+        return _native.optimize_cyclic_gait(
+            float(period), float(speed), n_starts, seed, params, method=method, hip_mass=hip_mass
+        )
+
+
+class CyclicGaitPolicy:
+    """The optimized cyclic gait plus gait maintenance (§3.4.4, (3.36)-(3.43)) on ``geta/CyclicGait-v0``.
+
+    The env runs the LQR loop, so the residual torque and force are zero. On the step where the swing
+    foot lands (observation phase 1) the policy solves the landing IK (3.37) and the per-step NLP
+    (3.43) on the nominal model (``k_p``, ``k_s`` blend the targets toward the planned gait) and sends
+    the swing-leg velocity.
+
+    Args:
+        env: a ``CyclicGait-v0`` env (or wrapper), or a geta vector env of one.
+        k_p, k_s: the blending gains of (3.41)-(3.42), in [0, 1].
+    """
+
+    def __init__(self, env, k_p: float = 0.2, k_s: float = 0.2):
+        env_id, kwargs, num_envs = _env_identity(env)
+        if env_id != "geta/CyclicGait-v0":
+            raise ValueError(f"CyclicGaitPolicy acts on geta/CyclicGait-v0, got {env_id!r}")
+        self._native = _native.CyclicGaitPolicy(kwargs, num_envs, float(k_p), float(k_s))
+        self.num_envs = num_envs
+
+    @property
+    def planned_state(self) -> np.ndarray:
+        """The planned cyclic initial state x*."""
+        return self._native.planned_state
+
+    @property
+    def fallbacks(self) -> int:
+        """Landings where maintenance found no plan (the nominal swing was kept)."""
+        return self._native.fallbacks
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """SB3's signature: returns ``(action, state)``; ``state`` and ``episode_start`` are unused."""
+        obs = np.asarray(observation, dtype=np.float32)
+        single = obs.ndim == 1
+        batch = np.ascontiguousarray(obs.reshape(1, -1) if single else obs)
+        if batch.ndim != 2 or batch.shape != (self.num_envs, 17):
+            raise ValueError(f"observation must have shape ({self.num_envs}, 17), got {obs.shape}")
+        actions = self._native.act(batch)
+        return (actions[0] if single else actions), state
