@@ -29,6 +29,19 @@ def test_optimize_finds_cyclic_states_at_the_chapter3_request():
     assert res.gain.shape == (2, 8)
 
 
+@pytest.mark.slow
+def test_twenty_optimal_states_from_random_starts():
+    # Must-show of issue 6 (the dissertation's Figs. 3.7-3.8): at least 20 starts reach E < 1e-8, and the
+    # optima are a family spread over the sole angle θ0 + θ1, not one point.
+    res = CyclicGait.optimize(period=0.5, speed=0.2, n_starts=30, seed=0)
+    ok = res.success
+    assert ok.sum() >= 20, res.cost
+    assert np.all(res.cost[ok] < 1e-8)
+    phi = res.states[ok, 0] + res.states[ok, 1]
+    assert np.ptp(phi) > 0.1, phi
+    assert np.all(res.energy[ok] > 0)
+
+
 def test_an_unreachable_speed_raises():
     with pytest.raises(ValueError, match="infeasible"):
         CyclicGait.optimize(speed=20.0, n_starts=1)
