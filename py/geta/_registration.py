@@ -24,7 +24,9 @@ def env_class(env_id: str) -> type:
 def make_vector(env_id: str, num_envs: int = 1, **kwargs):
     from geta.vector import GetaVectorEnv
 
-    return GetaVectorEnv(env_id, num_envs, **kwargs)
+    # Env kwargs the Rust config takes in another form (CyclicGait-v0's sim_params dict).
+    native_kwargs = getattr(env_class(env_id), "native_kwargs", None)
+    return GetaVectorEnv(env_id, num_envs, **(native_kwargs(kwargs) if native_kwargs else kwargs))
 
 
 def _vector_entry_point(env_id: str):

@@ -138,3 +138,19 @@ def test_policy_walks_the_planned_gait():
     assert policy.fallbacks == 0
     with pytest.raises(ValueError, match="shape"):
         policy.predict(np.zeros(9, dtype=np.float32))
+
+
+def test_vector_env_takes_sim_params_and_matches_single_envs():
+    kwargs = {"sim_params": {"m2": 70.0, "I2": 15.0}, "torque_noise": 0.2}
+    vec = gym.make_vec(ENV, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gym.make(ENV, **kwargs).unwrapped for _ in range(2)]
+    obs, _ = vec.reset(seed=3)
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=3 + i)[0])
+    policy = CyclicGaitPolicy(vec)
+    for _ in range(260):  # past the first landing
+        actions, _ = policy.predict(obs)
+        obs, *_ = vec.step(actions)
+        for i, env in enumerate(singles):
+            np.testing.assert_array_equal(obs[i], env.step(actions[i])[0])
+    vec.close()

@@ -84,7 +84,13 @@ class CyclicGaitEnv(GetaEnv):
     def __init__(
         self, render_mode: str | None = None, sim_params: dict[str, float] | None = None, **kwargs: Any
     ):
+        super().__init__(render_mode=render_mode, **self.native_kwargs({"sim_params": sim_params, **kwargs}))
+
+    @staticmethod
+    def native_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        """The Rust env's kwargs: ``sim_params={"m2": 70}`` becomes ``sim_m2=70``."""
         flat = dict(kwargs)
+        sim_params = flat.pop("sim_params", None)
         if sim_params is not None:
             if not isinstance(sim_params, dict):
                 raise TypeError(f"sim_params must be a dict, got {type(sim_params).__name__}")
@@ -92,4 +98,4 @@ class CyclicGaitEnv(GetaEnv):
             if unknown:
                 raise ValueError(f"sim_params has unknown keys {unknown}; known: {', '.join(_SIM_FIELDS)}")
             flat.update({f"sim_{k}": v for k, v in sim_params.items()})
-        super().__init__(render_mode=render_mode, **flat)
+        return flat
