@@ -36,17 +36,18 @@ FINDINGS = """
   9e-5, on the θ1 bound ±0.15 or θ̇1 bound ±π/2); the env raises ValueError for this request (or plans the
   least-cost state with `approximate_gait=True`, flagged by `info["plan_cost"]`).
 - **Maintenance under model error is not reproduced** (nor on the nominal nonlinear plant): the runs end
-  within a few landings (table above), although the maintenance QP plans inside the nominal cones (μ
-  reduced to 70 %, sole shortened by 25 %). Diagnosis: every optimal impact releases the support foot at
-  zero separation speed (its margin is 0.000-0.001 m/s at the optimum, the constraint is active). With
-  m2 = 70 the same swing velocity then has no consistent releasing impact on the simulated model, and the
-  sticking one needs a pulling support impulse (measured F2 = (-0.35, -0.02) N s beside a 920 N s floor
-  impulse): the env ends the episode as a slip. On the nominal nonlinear plant the plan keeps the
-  separation by rocking the foot harder each step (post-impact θ̇1 = -0.19, -2.4, +5.0, -5.4 rad/s) until
-  an impulse leaves its cone. Requiring a separation speed of 0.02 m/s in the plan (tried) removes the
-  low-energy family of gaits (θ0 ≈ -0.10) and leaves only gaits whose contact runs off the toe on the
-  nonlinear plant in the first step. A complementarity impact with sliding (a true LCP) and a plan with
-  explicit robustness margins are the next steps.
+  within 5-6 landings (table above). Every optimal impact releases the support foot at zero separation
+  speed (margin 0.000-0.001 m/s at the optimum: the constraint is active), so under model error the real
+  impact has neither a consistent sticking nor a releasing mode; the collision model therefore also has a
+  *sliding* support contact (zero normal relative velocity, impulse on the cone's edge), the third mode
+  of the contact's complementarity. Without it the runs ended at the 3rd-4th landing as slips (sticking
+  would need a pulling support impulse, F2 = (-0.35, -0.02) N s beside a 920 N s floor impulse). With it
+  the landings stay consistent, but the step-to-step state drifts: the foot-rocking rates grow (post-impact
+  θ̇1 = -0.19, -2.4, +5.0, -5.4 rad/s on the nominal nonlinear plant, where the maintenance keeps the
+  separation by rocking the foot harder) and the contact reaches the heel. Requiring a separation speed
+  of 0.02 m/s in the plan (tried) removes the low-energy family of gaits (θ0 ≈ -0.10) and leaves only
+  gaits whose contact runs off the toe on the nonlinear plant in the first step. Open: maintenance on the
+  nonlinear step map, or a plan with explicit robustness margins.
 - Cone constraints in the impulse QP carry slacks penalized by ρ = 1e4, so E is defined from any start;
   E < 1e-8 bounds the cone violation by 1.4e-6 N s.
 """

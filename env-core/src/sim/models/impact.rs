@@ -85,11 +85,15 @@ impl HipMass {
     }
 }
 
-/// Whether the support foot stays on the cylinder through the impact (3.23b) or leaves it (F2 = 0).
+/// Whether the support foot stays on the cylinder through the impact (3.23b), leaves it (F2 = 0),
+/// or stays on it sliding along the sole's direction t(α) (forward: toward the toe) with F2 on the
+/// edge of its friction cone that opposes the slip.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SupportContact {
     Stick,
     Release,
+    SlideForward,
+    SlideBackward,
 }
 
 /// Parameters of the collision model: the flat-foot model's bodies, the friction coefficient of
@@ -378,6 +382,18 @@ impl ImpactModel {
                 q[(17, F2)] = 1.0;
                 q[(18, F2 + 1)] = 1.0;
             }
+            // Or it keeps touching (no normal relative velocity) and slides, its impulse on the
+            // cone edge μn ∓ t·F2 = 0 that opposes the slip (friction row 0 is μn + t, row 1 μn − t).
+            SupportContact::SlideForward | SupportContact::SlideBackward => {
+                let normal = normal_row(support.q[2]);
+                q.fixed_view_mut::<1, 5>(17, S_PLUS)
+                    .copy_from(&(normal * support.j_foot));
+                q.fixed_view_mut::<1, 3>(17, O_PLUS)
+                    .copy_from(&(-(normal * support.j_cyl)));
+                let edge = usize::from(contact == SupportContact::SlideBackward);
+                q.fixed_view_mut::<1, 2>(18, F2)
+                    .copy_from(&support.friction.row(edge));
+            }
         }
         // (3.24a) one hip velocity before the impact.
         q.fixed_view_mut::<2, 5>(19, C_MINUS)
@@ -420,16 +436,23 @@ impl ImpactModel {
         friction
             .fixed_view_mut::<2, 2>(4, F2)
             .copy_from(&support.friction);
-        if contact == SupportContact::Release {
-            // n(α_s)·(foot point − cylinder point velocity) ≥ 0: the foot separates.
-            let alpha = support.q[2];
-            let normal = Vector2::new(alpha.sin(), alpha.cos()).transpose();
+        // Row 6 on the support foot's velocity relative to the cylinder point under it: for a
+        // releasing foot n(α_s)·v ≥ 0 (it separates), for a sliding one ±t(α_s)·v ≥ 0 (it slides the
+        // way its friction opposes).
+        let alpha = support.q[2];
+        let row6 = match contact {
+            SupportContact::Stick => None,
+            SupportContact::Release => Some(normal_row(alpha)),
+            SupportContact::SlideForward => Some(tangent_row(alpha)),
+            SupportContact::SlideBackward => Some(-tangent_row(alpha)),
+        };
+        if let Some(dir) = row6 {
             friction
                 .fixed_view_mut::<1, 5>(6, S_PLUS)
-                .copy_from(&(normal * support.j_foot));
+                .copy_from(&(dir * support.j_foot));
             friction
                 .fixed_view_mut::<1, 3>(6, O_PLUS)
-                .copy_from(&(-(normal * support.j_cyl)));
+                .copy_from(&(-(dir * support.j_cyl)));
         }
 
         let mut selector = SMatrix::<f64, 4, UNKNOWNS>::zeros();
@@ -481,9 +504,20 @@ impl ImpactModel {
     }
 }
 
-/// The physical impact map for the swing velocity `w`: the support foot sticks if its impulse
-/// stays inside the friction cone, otherwise it releases if it then separates. When neither mode is
-/// consistent the sticking impact is returned, flagged by its negative margins.
+/// n(α) = (sin α, cos α) and t(α) = (cos α, −sin α) as rows.
+fn normal_row(alpha: f64) -> nalgebra::RowVector2<f64> {
+    nalgebra::RowVector2::new(alpha.sin(), alpha.cos())
+}
+
+fn tangent_row(alpha: f64) -> nalgebra::RowVector2<f64> {
+    nalgebra::RowVector2::new(alpha.cos(), -alpha.sin())
+}
+
+/// The physical impact map for the swing velocity `w`: the first consistent support contact of
+/// stick (its impulse inside the friction cone), release (the foot separates) and slide (the foot
+/// keeps touching with its impulse on the cone's edge, sliding against it): the modes of the
+/// contact's complementarity. When none is consistent the sticking impact is returned, flagged by
+/// its negative margins.
 pub fn physical_impact(
     params: &ImpactParams,
     theta_c: &Vector4<f64>,
@@ -495,12 +529,17 @@ pub fn physical_impact(
     if stick.feasible(tol) {
         return Ok(stick);
     }
-    let release = ImpactModel::new(params, theta_c, x_sf, SupportContact::Release)?.impact(w);
-    Ok(if release.feasible(tol) {
-        release
-    } else {
-        stick
-    })
+    for contact in [
+        SupportContact::Release,
+        SupportContact::SlideForward,
+        SupportContact::SlideBackward,
+    ] {
+        let impact = ImpactModel::new(params, theta_c, x_sf, contact)?.impact(w);
+        if impact.feasible(tol) {
+            return Ok(impact);
+        }
+    }
+    Ok(stick)
 }
 
 /// COM (lump mass) position relative to the cylinder axis (3.25) at θ = [θ0, θ1, θ2, l].
@@ -722,7 +761,11 @@ mod tests {
         for (hip_mass, contact) in [HipMass::Split, HipMass::Printed]
             .into_iter()
             .zip(modes)
-            .chain([(HipMass::Split, SupportContact::Release)])
+            .chain([
+                (HipMass::Split, SupportContact::Release),
+                (HipMass::Split, SupportContact::SlideForward),
+                (HipMass::Printed, SupportContact::SlideBackward),
+            ])
         {
             let p = ImpactParams {
                 hip_mass,
@@ -760,6 +803,14 @@ mod tests {
             let support_slip = match contact {
                 SupportContact::Stick => (m.support.j_cyl * o_p - m.support.j_foot * s_p).amax(),
                 SupportContact::Release => f2.amax(),
+                // Touching (no normal relative velocity), the impulse on the cone edge.
+                SupportContact::SlideForward | SupportContact::SlideBackward => {
+                    let rel = m.support.j_foot * s_p - m.support.j_cyl * o_p;
+                    let alpha = m.support.q[2];
+                    let edge = usize::from(contact == SupportContact::SlideBackward);
+                    let on_edge = (m.support.friction.row(edge) * f2)[0].abs();
+                    (normal_row(alpha) * rel)[0].abs().max(on_edge)
+                }
             };
             let residuals = [
                 (m.j_floor * o_p).amax(),
@@ -836,6 +887,10 @@ mod tests {
                     assert!(chosen.feasible(1e-9), "{}", chosen.friction_margins);
                     assert!(chosen.qdot.fixed_rows::<2>(col::F2).amax() < 1e-12);
                     assert!(stick.friction_margins.rows(4, 2).min() < 0.0);
+                } else if chosen.contact != SupportContact::Stick {
+                    // A sliding foot: a consistent mode, its impulse on the cone's edge.
+                    assert!(chosen.feasible(1e-9), "{}", chosen.friction_margins);
+                    assert!(chosen.friction_margins.rows(4, 2).min().abs() < 1e-9);
                 }
             }
         }
