@@ -5,3 +5,4 @@ pub mod control;
 pub mod gait;
 pub mod policies;
 pub mod tracking;
+pub mod walk;
