@@ -16,7 +16,7 @@ class CyclicGaitEnv(GetaEnv):
     *nominal* chapter-3 model (analog feedback u = −Kx, as in the flow (3.7)). At the end of the step the swing
     foot lands under the hip (the pseudoinverse IK (3.37), nearest the step's initial configuration) and the
     collision model (3.19)-(3.29) maps the state to the new support leg: the support foot sticks if its impulse
-    stays in its friction cone, otherwise it releases. Each episode starts in the optimal cyclic gait (3.35) for
+    stays in its friction cone, otherwise it releases (separates) or slides with its impulse on the cone's edge. Each episode starts in the optimal cyclic gait (3.35) for
     ``period`` and ``speed``, planned in Rust when the env is built (a request no gait reaches raises
     ``ValueError``). The plant may differ from the controller's model (``sim_params``), and the ankle torque gets
     Gaussian noise of std ``torque_noise`` every control step.

@@ -22,8 +22,10 @@
 //! impossible whenever the landing would lift the trailing foot, and the only cyclic impacts left
 //! carry zero impulse. We therefore also model the support foot *releasing*
 //! ([`SupportContact::Release`]): F2 = 0 replaces (3.23b), and the foot must separate (its normal
-//! velocity relative to the cylinder ≥ 0). [`physical_impact`] picks the consistent mode, as a
-//! linear complementarity between F2 and the separation velocity.
+//! velocity relative to the cylinder ≥ 0). Between the two, the foot may stay touching and slide
+//! ([`SupportContact::SlideForward`] / [`SupportContact::SlideBackward`]: zero normal relative
+//! velocity, F2 on the edge of its cone against the slip). [`physical_impact`] picks the consistent
+//! mode of this complementarity between F2 and the foot's relative velocity.
 //!
 //! The flat-foot landing configuration is found by the pseudoinverse IK (3.37) on the COM position
 //! (3.25) with the spec's fixed Jacobian (J11 without the extra r0): [`landing_configuration`].
