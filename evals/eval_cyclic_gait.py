@@ -46,8 +46,11 @@ FINDINGS = """
   θ̇1 = -0.19, -2.4, +5.0, -5.4 rad/s on the nominal nonlinear plant, where the maintenance keeps the
   separation by rocking the foot harder) and the contact reaches the heel. Requiring a separation speed
   of 0.02 m/s in the plan (tried) removes the low-energy family of gaits (θ0 ≈ -0.10) and leaves only
-  gaits whose contact runs off the toe on the nonlinear plant in the first step. Open: maintenance on the
-  nonlinear step map, or a plan with explicit robustness margins.
+  gaits whose contact runs off the toe on the nonlinear plant in the first step. k_p = k_s ∈ {0, 0.2, 1}
+  give the same runs: the maintenance swing saturates the action (±`max_swing_rate` = 2 rad/s off the
+  plan); unsaturated (`max_swing_rate=50`) the runs end sooner, after 1-2 landings, so the nominal-model
+  plan of (3.43) steers the nonlinear plant the wrong way. Open: maintenance on the nonlinear step map,
+  or a plan with explicit robustness margins.
 - Cone constraints in the impulse QP carry slacks penalized by ρ = 1e4, so E is defined from any start;
   E < 1e-8 bounds the cone violation by 1.4e-6 N s.
 """
