@@ -1,9 +1,11 @@
 //! The static walk on the rolling cylinder (dissertation §3.3, spec §7.1): a frontal COM planner
-//! that shifts the COP under the support foot, and the sagittal foot state machine that rolls the
-//! cylinder α per step with a double-support phase.
+//! that shifts the COP under the support foot, the sagittal foot state machine that rolls the
+//! cylinder α per step with a double-support phase, and the swing foot's reference trajectory.
 
 mod frontal;
 mod states;
+mod swing;
 
 pub use frontal::{FrontalPlan, FrontalPlanner, MAX_FRAMES};
 pub use states::{Foot, FootPhase, StepMachine, StepSensors, StepThresholds};
+pub use swing::{FootPose, SwingPlan, SwingSegment};
