@@ -4,15 +4,22 @@
 //! Step 1 has two interchangeable solvers with the same output: [`Algorithm1`], the support-function
 //! cone-distance algorithm of Zheng & Chew (2009) with the minimum-force strategies of §4.5.3, and
 //! [`socp`], the same problem written as a second-order cone program for clarabel.
+//!
+//! [`Tracker`] chains them into the whole control step on env-core's dynamics, with fall
+//! prevention by reference interpolation ([`FallGuard`], §4.6.4).
 
 mod algorithm1;
+pub mod contact_links;
+mod controller;
 mod error;
+pub mod fall;
 mod min_force;
 mod nnls;
 pub mod pd;
 pub mod problems;
 pub mod socp;
 mod spd;
+pub mod spread;
 mod support;
 pub mod torques;
 
@@ -20,7 +27,9 @@ pub mod torques;
 mod tests;
 
 pub use algorithm1::{Algorithm1, Tolerances};
+pub use controller::{Reference, StepReport, StepTimes, Tracker, TrackerConfig};
 pub use error::ContactError;
+pub use fall::{FallGuard, SupportPolygon};
 pub use min_force::MinForceStrategy;
 pub use nnls::Nnls;
 pub use support::{ForceNorm, Total, WrenchSet};

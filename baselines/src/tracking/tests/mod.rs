@@ -1,4 +1,7 @@
+mod controller;
+mod fall;
 mod pd;
+mod spread;
 mod step1;
 mod step2;
 mod support;
