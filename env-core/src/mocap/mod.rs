@@ -17,6 +17,7 @@ pub mod deepmimic;
 mod error;
 mod motion;
 pub mod quat;
+pub mod retarget;
 mod skeleton;
 
 use std::path::Path;
@@ -25,6 +26,7 @@ pub use contact::{ContactOptions, ContactState, Contacts, Foot};
 pub use correction::CorrectionOptions;
 pub use error::MocapError;
 pub use motion::{forward_kinematics, Motion, Pose, PoseRates};
+pub use retarget::{retarget, JointMap, Reference, RetargetOptions};
 pub use skeleton::{AxesConversion, Joint, JointDof, Skeleton};
 
 impl Motion {

@@ -143,14 +143,15 @@ fn is_identity(m: &Se3) -> bool {
 }
 
 /// `R(a1, q1) R(a2, q2) R(a3, q3)` for orthonormal axes.
-fn euler_rotation(axes: &[Vector3<f64>; 3], q: &[f64; 3]) -> UnitQuaternion<f64> {
+pub fn euler_rotation(axes: &[Vector3<f64>; 3], q: &[f64; 3]) -> UnitQuaternion<f64> {
     let r =
         |k: usize| UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axes[k]), q[k]);
     r(0) * r(1) * r(2)
 }
 
-/// The Euler angles of `r` about the orthonormal `axes`: `r = R(a1,q1) R(a2,q2) R(a3,q3)`.
-fn euler_angles(axes: &[Vector3<f64>; 3], r: &UnitQuaternion<f64>) -> [f64; 3] {
+/// The Euler angles of `r` about the orthonormal `axes`: `r = R(a1,q1) R(a2,q2) R(a3,q3)`, with
+/// `q1`, `q3` in (-π, π] and `q2` in [-π/2, π/2] (the middle axis is the one that locks).
+pub fn euler_angles(axes: &[Vector3<f64>; 3], r: &UnitQuaternion<f64>) -> [f64; 3] {
     // In the basis B = [a1, a2, s a3] (a rotation, s = ±1) the product is Rx(q1) Ry(q2) Rz(s q3).
     let s = axes[0].cross(&axes[1]).dot(&axes[2]).signum();
     let b = Matrix3::from_columns(&[axes[0], axes[1], axes[2] * s]);
@@ -694,6 +695,98 @@ impl Humanoid {
         v[3..6].copy_from_slice(&(inv * ang).to_array());
         let (qj, vj) = (&mut q[BASE_NQ..], &mut v[BASE_NV..]);
         self.joint_state(world, qj, vj);
+    }
+
+    /// The state as rapier's integrator moves the robot, in the robot's layout: as
+    /// [`Humanoid::state`] but with the base origin's velocity taken from the free root's linear
+    /// DOFs, which rapier 0.36.1 integrates as the root frame origin's velocity while its
+    /// Jacobians (and so [`Humanoid::state`], [`Humanoid::point_velocity`] and the sensors) read
+    /// them as the root's centre-of-mass velocity. Every Jacobian velocity is thus short by
+    /// `ω × (c_root − o_root)` (measured: 0.055 m/s per rad/s of pelvis rate for the humanoid's
+    /// 5.5 cm pelvis centre-of-mass offset); this state is the one the bodies' poses follow.
+    pub fn kinematic_state(&self, world: &World, q: &mut [f64], v: &mut [f64]) {
+        self.state(world, q, v);
+        let gv = self.multibody(world).generalized_velocity();
+        let r = world.physics.bodies[self.root_body()].rotation().inverse();
+        let lin = r * Vector::new(gv[0], gv[1], gv[2]);
+        v[0..3].copy_from_slice(&lin.to_array());
+    }
+
+    /// Sets the full state in the robot's layout (the inverse of [`Humanoid::kinematic_state`]):
+    /// base pose, base twist (origin velocity and angular velocity, both in the base frame) and
+    /// joints, by moving the multibody's coordinates there (no integration; contacts refreshed
+    /// without a time step). For reference state initialization and controllers' tests.
+    ///
+    /// Build the humanoid at (or near) `q`: moving it out of the floor leaves the build's contact
+    /// impulses behind, which kick the first step.
+    pub fn set_state(&self, world: &mut World, q: &[f64], v: &[f64]) -> Result<(), EnvError> {
+        let (nq, nv) = (BASE_NQ + self.num_joints(), BASE_NV + self.num_joints());
+        if q.len() != nq || v.len() != nv {
+            return Err(EnvError::config(
+                "state",
+                format!(
+                    "expected q of {nq} and v of {nv} values, got {} and {}",
+                    q.len(),
+                    v.len()
+                ),
+            ));
+        }
+        if let Some(i) = q.iter().chain(v).position(|x| !x.is_finite()) {
+            return Err(EnvError::config(
+                "state",
+                format!("entry {i} of (q, v) is not finite"),
+            ));
+        }
+        let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
+        if quat.norm() < 1e-9 {
+            return Err(EnvError::config("q", "base quaternion q[3..7] is zero"));
+        }
+        let base = UnitQuaternion::from_quaternion(quat);
+        let mut disp = vec![0.0; self.ndofs()];
+        {
+            let mb = self.multibody(world);
+            let root = mb.link(0).expect("root link").joint;
+            let c = root.coords();
+            for k in 0..3 {
+                disp[k] = q[k] - c[k];
+            }
+            // A free or spherical joint's rotation moves by exp(disp) * rotation.
+            let turn = (base * rot_na(root.joint_rot()).inverse()).scaled_axis();
+            disp[3..6].copy_from_slice(turn.as_slice());
+            for g in &self.groups {
+                let link = mb.link(g.link).expect("link of the humanoid");
+                match g.joint {
+                    RapierJoint::Revolute { joint, .. } => {
+                        disp[g.dof] = q[BASE_NQ + joint] - link.joint.coords()[3]
+                    }
+                    RapierJoint::Spherical { joints, axes } => {
+                        let e = joints.map(|j| q[BASE_NQ + j]);
+                        let r =
+                            euler_rotation(&axes, &e) * rot_na(link.joint.joint_rot()).inverse();
+                        disp[g.dof..g.dof + 3].copy_from_slice(r.scaled_axis().as_slice());
+                    }
+                }
+            }
+        }
+        world.displace_multibody(self.root_joint(), &disp)?;
+        // Root: rapier integrates its free DOFs as the origin's velocity and the angular velocity,
+        // world axes (see `kinematic_state`).
+        let r = rot_glam(&base);
+        let w = r * Vector::new(v[3], v[4], v[5]);
+        let lin = r * Vector::new(v[0], v[1], v[2]);
+        {
+            let (mb, _) = world
+                .physics
+                .multibody_joints
+                .get_mut(self.root_joint())
+                .ok_or_else(|| EnvError::config("robot", "multibody missing"))?;
+            let mut gv = mb.generalized_velocity_mut();
+            for k in 0..3 {
+                gv[k] = lin[k];
+                gv[3 + k] = w[k];
+            }
+        }
+        self.set_joint_rates(world, &v[BASE_NV..])
     }
 
     /// Sets the joint rates (robot joint order), keeping everything else; for tests and resets.

@@ -1,4 +1,4 @@
-//! The rapier worlds of issue 4: a floor, a free-rolling cylinder with the contact fix, joint
+//! The rapier worlds of issues 4 and 5 (the flat ground of [`FlatGround`]): a floor, a free-rolling cylinder with the contact fix, joint
 //! torques as torque pairs, contact force readout and push disturbances.
 //!
 //! Building a robot on it (the humanoid of `CylinderBalance-v0`):
@@ -23,6 +23,7 @@
 mod actuation;
 mod contact_fix;
 mod contact_readout;
+mod flat_ground;
 mod humanoid;
 mod multibody;
 mod push;
@@ -31,7 +32,10 @@ mod world;
 pub use actuation::{apply_joint_torque, apply_torque_pair, ActuatedAxis, Actuators};
 pub use contact_fix::CylinderContactDispatcher;
 pub use contact_readout::{contact_wrench, contact_wrench_between, ContactWrench};
-pub use humanoid::{se3_to_pose, Humanoid, HumanoidConfig, RapierJoint};
+pub use flat_ground::{FlatGround, FlatGroundConfig};
+pub use humanoid::{
+    euler_angles, euler_rotation, se3_to_pose, Humanoid, HumanoidConfig, RapierJoint,
+};
 pub use multibody::{BuiltMultibody, ColliderSpec, JointSpec, LinkSpec, MultibodySpec};
 pub use push::Push;
 pub use world::{
