@@ -3,10 +3,12 @@
 Simplified models: the anchor is MuJoCo's ``InvertedPendulum-v5`` through ``gymnasium.make``, the closest
 gymnasium env to a simplified balance model; the ratio is geta steps/s over MuJoCo steps/s.
 
-Full body: ``geta/CylinderBalance-v0`` (25-joint humanoid on a rolling cylinder, rapier, 2 ms steps) next
+Full body: ``geta/CylinderBalance-v0`` (25-joint humanoid on a rolling cylinder, rapier, 2 ms steps) and
+``geta/MocapTrack-v0`` (the same humanoid on flat ground, with the reference and tracking rewards) next
 to MuJoCo's ``Humanoid-v5`` (17 joints, 15 ms steps) with ``terminate_when_unhealthy=False``. Their steps
 differ in length, so the ratio is of simulated seconds per wall second. Both run zero actions with
-termination off (CylinderBalance: fall, foot and travel limits out of reach), so both robots fall and lie
+termination off (CylinderBalance: fall, foot and travel limits out of reach; MocapTrack: no fall or
+pose-error termination), so the robots fall and lie
 on the floor, as a policy-free benchmark of the physics.
 
 Each env runs the same loop (constant action, reset on episode end) through ``gymnasium.make`` with its
@@ -41,6 +43,8 @@ def steps_per_second(env: gym.Env, steps: int, repeats: int = 3) -> float:
 
 
 NO_TERMINATION = {"fall_angle": 4.0, "fall_height": 10.0, "max_cylinder_travel": 1e3, "foot_off_time": 1e3}
+# MocapTrack: no fall or pose-error termination; the clip's end (15 s) truncates and resets.
+NO_TRACK_TERMINATION = {"end_on_fall": False, "max_pose_error": 1e6}
 
 
 def full_body_rows(steps: int) -> None:
@@ -49,15 +53,16 @@ def full_body_rows(steps: int) -> None:
     anchor_dt = anchor_env.unwrapped.dt
     anchor = steps_per_second(anchor_env, steps) * anchor_dt
     rows = [
-        ("geta/CylinderBalance-v0", {"feet": "flat"}),
-        ("geta/CylinderBalance-v0", {"feet": "geta"}),
-        ("geta/CylinderBalance-v0", {"feet": "flat", "control": "position"}),
+        ("geta/CylinderBalance-v0", {"feet": "flat"}, NO_TERMINATION),
+        ("geta/CylinderBalance-v0", {"feet": "geta"}, NO_TERMINATION),
+        ("geta/CylinderBalance-v0", {"feet": "flat", "control": "position"}, NO_TERMINATION),
+        ("geta/MocapTrack-v0", {"clip": "cmu_02_05", "start": "beginning"}, NO_TRACK_TERMINATION),
     ]
     print(f"| env | kwargs | control step (ms) | simulated s / wall s | ratio vs {anchor_id} |")
     print("|---|---|---|---|---|")
     print(f"| {anchor_id} (anchor, no termination) | | {1e3 * anchor_dt:.0f} | {anchor:,.1f} | 1.00 |")
-    for env_id, kwargs in rows:
-        env = gym.make(env_id, **kwargs, **NO_TERMINATION)
+    for env_id, kwargs, no_termination in rows:
+        env = gym.make(env_id, **kwargs, **no_termination)
         dt = env.unwrapped.dt
         rate = steps_per_second(env, steps) * dt
         print(f"| {env_id} | {kwargs} | {1e3 * dt:.0f} | {rate:,.1f} | {rate / anchor:.2f} |")

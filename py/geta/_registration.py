@@ -12,6 +12,8 @@ ENVS: dict[str, tuple[str, int]] = {
     "geta/SagittalCylinder-v0": ("geta.envs:SagittalCylinderEnv", 5000),
     "geta/FrontalBalance-v0": ("geta.envs:FrontalBalanceEnv", 5000),
     "geta/CylinderBalance-v0": ("geta.envs:CylinderBalanceEnv", 10000),  # 20 s at 2 ms
+    # The clip's end truncates first; this only bounds a runaway loop (100 s at 2 ms).
+    "geta/MocapTrack-v0": ("geta.envs:MocapTrackEnv", 50000),
 }
 
 

@@ -35,7 +35,7 @@
 
 mod config;
 pub mod pose;
-mod scene;
+pub(crate) mod scene;
 
 pub use config::{Control, CylinderBalanceConfig, Observe, PushDirection, PHYSICS_DT, SUBSTEPS};
 

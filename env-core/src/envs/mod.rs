@@ -5,6 +5,7 @@ mod cyclic_gait;
 mod cylinder_balance;
 mod draw;
 mod frontal_balance;
+mod mocap_track;
 mod planar;
 mod push;
 mod reward;
@@ -18,6 +19,9 @@ pub use cylinder_balance::{
     Observe as CylinderObserve, PushDirection, PHYSICS_DT, SUBSTEPS,
 };
 pub use frontal_balance::{FrontalBalance, FrontalConfig};
+pub use mocap_track::{
+    MocapTrack, MocapTrackConfig, Start as TrackStart, TrackObserve, TrackingWeights,
+};
 pub use push::{PushConfig, PushTime};
 pub use reward::{RewardTerms, RewardWeights};
 pub use sagittal_cylinder::{Feet, Observe, SagittalConfig, SagittalCylinder};
@@ -26,11 +30,12 @@ use crate::env::{ConfigValue, Configure, Env, EnvError};
 use crate::render::{Camera, RenderError, Renderer, Scene, View, WorldFrame};
 
 /// Every env id geta registers.
-pub const ENV_IDS: [&str; 4] = [
+pub const ENV_IDS: [&str; 5] = [
     SagittalCylinder::ID,
     FrontalBalance::ID,
     CylinderBalance::ID,
     CyclicGait::ID,
+    MocapTrack::ID,
 ];
 
 /// Builds the env `id` from kwargs.
@@ -41,6 +46,7 @@ pub fn make(id: &str, kwargs: &[(String, ConfigValue)]) -> Result<Box<dyn Env>, 
         }
         FrontalBalance::ID => Box::new(FrontalBalance::new(FrontalConfig::from_kwargs(kwargs)?)?),
         CylinderBalance::ID => Box::new(CylinderBalance::from_kwargs(kwargs)?),
+        MocapTrack::ID => Box::new(MocapTrack::from_kwargs(kwargs)?),
         CyclicGait::ID => Box::new(CyclicGait::from_config(CyclicGaitConfig::from_kwargs(
             kwargs,
         )?)?),

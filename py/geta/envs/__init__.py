@@ -3,6 +3,13 @@
 from geta.envs.base import GetaEnv
 from geta.envs.cylinder_balance_v0 import CylinderBalanceEnv
 from geta.envs.frontal_balance_v0 import FrontalBalanceEnv
+from geta.envs.mocap_track_v0 import MocapTrackEnv
 from geta.envs.sagittal_cylinder_v0 import SagittalCylinderEnv
 
-__all__ = ["CylinderBalanceEnv", "FrontalBalanceEnv", "GetaEnv", "SagittalCylinderEnv"]
+__all__ = [
+    "CylinderBalanceEnv",
+    "FrontalBalanceEnv",
+    "GetaEnv",
+    "MocapTrackEnv",
+    "SagittalCylinderEnv",
+]
