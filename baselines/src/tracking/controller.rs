@@ -419,7 +419,7 @@ impl Tracker {
         let rot_ref = base_rotation(&self.q_ref);
         let to_base = rot.transpose() * rot_ref;
         let pos_err = rot.transpose() * (vec3(&self.q_ref[0..3]) - vec3(&q[0..3]));
-        let ang_err = Rotation3::from_matrix_unchecked(to_base).scaled_axis();
+        let ang_err = rotation_vector(&to_base);
         let errs = [pos_err, ang_err];
         for k in 0..2 {
             let vr = to_base * vec3(&self.v_ref[3 * k..3 * k + 3]);
@@ -466,8 +466,7 @@ impl Tracker {
         let pose = link_pose(robot, &self.data, link);
         let pose_ref = link_pose(robot, &self.ref_data, link);
         let dp = pose_ref.translation - pose.translation;
-        let dr = Rotation3::from_matrix_unchecked(pose_ref.rotation * pose.rotation.transpose())
-            .scaled_axis();
+        let dr = rotation_vector(&(pose_ref.rotation * pose.rotation.transpose()));
         let jdqd_ref = jdot_qdot(
             robot,
             &mut self.ref_data,
@@ -655,6 +654,12 @@ fn mul6(j: &DMatrix<f64>, x: &[f64]) -> Vector6<f64> {
         out += j.fixed_view::<6, 1>(0, c) * *xc;
     }
     out
+}
+
+/// The rotation vector of a rotation matrix, through its quaternion: robust where the matrix's
+/// rounding puts its trace above 3 (which makes the angle from acos NaN).
+fn rotation_vector(m: &Matrix3<f64>) -> Vector3<f64> {
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m)).scaled_axis()
 }
 
 fn vec3(x: &[f64]) -> Vector3<f64> {
