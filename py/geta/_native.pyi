@@ -87,6 +87,25 @@ class LqrBalancePolicy:
         self, obs: npt.NDArray[np.float32], episode_start: npt.NDArray[np.bool_]
     ) -> npt.NDArray[np.float32]: ...
 
+class SocpTrackerPolicy:
+    """The chapter-4 SOCP tracker of each env in a batch of MocapTrack-v0 envs."""
+
+    def __init__(
+        self,
+        env_kwargs: dict[str, Any],
+        num_envs: int = 1,
+        solver: str = "algorithm1",
+        minimize: str | None = None,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    def contact_wrenches(self, i: int) -> npt.NDArray[np.float64]: ...
+    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
+
+def track_clip(
+    env_kwargs: dict[str, Any], solver: str = "algorithm1", minimize: str | None = None
+) -> dict[str, Any]: ...
+
 # Control design and the single LqrBalance loop (baselines::control, baselines::balance).
 def lqr(
     a: npt.NDArray[np.float64],

@@ -96,3 +96,56 @@ class LQRBalance:
         actions = self._native.act(batch, np.ascontiguousarray(start))
         self._started[:] = True
         return (actions[0] if single else actions), state
+
+
+class SOCPTracker:
+    """The motion-tracking controller of Zheng's chapter 4 (spec §8) as a policy for ``geta/MocapTrack-v0``.
+
+    Each control step, on its own rigid-body model of the env's robot: PD accelerations toward the env's
+    retargeted reference (4.8)-(4.11), the contact forces in exact friction cones that come closest to the
+    base wrench they need (4.14, by Zheng & Chew's Algorithm 1 or by clarabel), and the joint torques of the
+    closed-form step 2 (4.15)-(4.20). The robot state and the reference time are read from the
+    observation, so the env needs ``control="torque"``, ``observe="state"`` and ``future_frames >= 1``
+    (the defaults).
+
+    Args:
+        env: a ``MocapTrack-v0`` env or a geta vector env of one (then ``predict`` acts on the whole batch in
+            one Rust call, GIL released).
+        solver: ``"algorithm1"`` (default) or ``"clarabel"`` for step 1.
+        minimize: ``None`` (default), ``"sum"`` or ``"max"``: also minimize the total contact force (§4.5.3).
+    """
+
+    def __init__(self, env, solver: str = "algorithm1", minimize: str | None = None):
+        env_id, kwargs, num_envs = _env_identity(env)
+        if env_id != "geta/MocapTrack-v0":
+            raise ValueError(f"SOCPTracker drives geta/MocapTrack-v0, got {env_id!r}")
+        self._native = _native.SocpTrackerPolicy(kwargs, num_envs, solver=solver, minimize=minimize)
+        self.num_envs = num_envs
+
+    def contact_wrenches(self, i: int = 0) -> np.ndarray:
+        """The optimized contact wrenches of env ``i``'s last step, shape (2, 6): left and right foot,
+        [force; moment about the ankle] in world axes."""
+        return self._native.contact_wrenches(i)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """SB3's signature: returns ``(action, state)``; ``state`` and ``episode_start`` are unused (the
+        tracker only keeps its last step's results)."""
+        obs = np.asarray(observation, dtype=np.float32)
+        single = obs.ndim == 1
+        batch = np.ascontiguousarray(obs.reshape(1, -1) if single else obs)
+        if batch.ndim != 2 or batch.shape[0] != self.num_envs:
+            raise ValueError(f"observation must have {self.num_envs} row(s), got shape {obs.shape}")
+        actions = self._native.act(batch)
+        return (actions[0] if single else actions), state
+
+
+def track_clip(solver: str = "algorithm1", minimize: str | None = None, **env_kwargs) -> dict[str, Any]:
+    """Tracks one clip of ``geta/MocapTrack-v0(**env_kwargs)`` from its first frame to its end (or a fall)
+    with the chapter-4 tracker, all in Rust.
+
+    Returns per-step arrays ``time`` (reference time), ``joint_error`` (RMS, rad), ``root_error`` (m),
+    ``root_angle`` (rad), ``optimized`` and ``simulated`` foot wrenches (steps × 2 × 6: left/right,
+    [force; moment about the ankle] in world axes; the simulated ones from the floor contact impulses),
+    ``planted`` (steps × 2, the reference contact), and ``fell``, ``clip_duration`` and ``weight`` (m g, N).
+    """
+    return _native.track_clip(env_kwargs, solver=solver, minimize=minimize)

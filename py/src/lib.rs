@@ -9,6 +9,7 @@ mod convert;
 mod envs_py;
 mod mocap_py;
 mod model_py;
+mod tracker_policy_py;
 mod tracking_py;
 mod vector_py;
 
@@ -22,5 +23,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     mocap_py::register(m)?;
     vector_py::register(m)?;
     baselines_py::register(m)?;
+    tracker_policy_py::register(m)?;
     Ok(())
 }

@@ -1,0 +1,118 @@
+"""The chapter-4 SOCP tracker on shipped clips of ``geta/MocapTrack-v0`` (issue 5).
+
+For each clip, tracked from its first frame to its end or a fall (``geta.baselines.track_clip``, all in
+Rust): how far it got, the RMS joint-angle and root errors, and per foot the RMS difference between the
+optimized contact wrench (step 1's w*) and the simulated one (rapier's floor contact impulses), as a
+fraction of body weight. Writes ``evals/reports/tracking.md`` and ``evals/reports/tracking_wrench.png``
+(the left foot's six wrench components over time, optimized red and simulated blue, like the
+dissertation's Fig. 4.8). Plots are drawn with Pillow (a dependency of imageio, in the test extra).
+
+    python evals/eval_tracking.py [--solver algorithm1|clarabel] [--clips cmu_02_05 ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+import geta
+
+# In place: the two "I'm a little teapot" clips of the dissertation's §4.6.2 and DeepMimic's punch;
+# stepping: a walk (§4.6.3 tracks side and forward steps).
+CLIPS = ["cmu_02_05", "cmu_05_12", "deepmimic_punch", "cmu_07_02", "deepmimic_walk"]
+COMPONENTS = ["f_x", "f_y", "f_z", "m_x", "m_y", "m_z"]
+REPORTS = pathlib.Path(__file__).parent / "reports"
+
+
+def plot_wrench(run: dict, title: str, path: pathlib.Path) -> None:
+    """Six stacked panels of the left foot's wrench / (m g) against time: optimized red, simulated blue."""
+    width, panel, margin = 720, 70, 46
+    height = margin + 6 * panel + 24
+    image = Image.new("RGB", (width, height), "white")
+    draw = ImageDraw.Draw(image)
+    draw.text((margin, 6), title, fill="black")
+    t = run["time"]
+    span = max(t[-1] - t[0], 1e-9)
+    weight = run["weight"]
+    for c, name in enumerate(COMPONENTS):
+        top = margin + c * panel
+        opt = run["optimized"][:, 0, c] / weight
+        sim = run["simulated"][:, 0, c] / weight
+        both = np.concatenate([opt, sim])
+        lo, hi = np.percentile(both, 1), np.percentile(both, 99)
+        if hi - lo < 1e-3:
+            lo, hi = lo - 0.05, hi + 0.05
+        draw.rectangle([margin, top, width - 10, top + panel - 8], outline="gray")
+        draw.text((4, top + panel / 2 - 12), name, fill="black")
+        draw.text((4, top + panel / 2), f"{hi:+.2f}", fill="gray")
+
+        def points(y, top=top, lo=lo, hi=hi):
+            xs = margin + (t - t[0]) / span * (width - 10 - margin)
+            ys = top + (panel - 8) * (1 - (np.clip(y, lo, hi) - lo) / (hi - lo))
+            return list(zip(xs.tolist(), ys.tolist(), strict=True))
+
+        draw.line(points(sim), fill=(40, 80, 220), width=1)
+        draw.line(points(opt), fill=(220, 40, 40), width=1)
+    draw.text(
+        (margin, height - 18),
+        f"time {t[0]:.2f}-{t[-1]:.2f} s; wrench / (m g); red optimized, blue simulated",
+        fill="black",
+    )
+    image.save(path, optimize=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--solver", default="algorithm1", choices=["algorithm1", "clarabel"])
+    parser.add_argument("--clips", nargs="*", default=CLIPS)
+    args = parser.parse_args()
+    REPORTS.mkdir(exist_ok=True)
+    rows, runs = [], {}
+    for clip in args.clips:
+        start = time.perf_counter()
+        run = geta.baselines.track_clip(solver=args.solver, clip=clip)
+        wall = time.perf_counter() - start
+        runs[clip] = run
+        reached = run["time"][-1]
+        wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
+        joint = np.sqrt(np.mean(run["joint_error"] ** 2))
+        root = np.sqrt(np.mean(run["root_error"] ** 2))
+        feet = " | ".join(f"{wrench[f, :3].max():.3f} / {wrench[f, 3:].max():.3f}" for f in range(2))
+        fell = "yes" if run["fell"] else "no"
+        rows.append(
+            f"| {clip} | {run['clip_duration']:.2f} | {reached:.2f} | {fell} | {joint:.3f} | {root:.3f} "
+            f"| {feet} | {wall:.1f} |"
+        )
+        print(rows[-1], flush=True)
+    first = args.clips[0]
+    plot_wrench(
+        runs[first],
+        f"{first}: left foot, optimized vs simulated ({args.solver})",
+        REPORTS / "tracking_wrench.png",
+    )
+    lines = [
+        "# SOCP tracker on shipped clips (`python evals/eval_tracking.py`)",
+        "",
+        f"Solver `{args.solver}`, default `TrackerConfig` (kp 100, kd 20, mu 0.8, 1 cm sole margin), "
+        "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. Errors are RMS over the steps run; "
+        "the wrench columns give the largest component RMS of optimized minus simulated wrench per foot "
+        "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m).",
+        "",
+        "| clip | duration (s) | reached (s) | fell | joint RMS (rad) | root RMS (m) "
+        "| left force / moment | right force / moment | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+        f"![left-foot wrench of {first}](tracking_wrench.png)",
+        "",
+    ]
+    (REPORTS / "tracking.md").write_text("\n".join(lines))
+    print(f"wrote {REPORTS / 'tracking.md'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,161 @@
+//! `geta._native.SocpTrackerPolicy` (the ch. 4 tracker on a batch of `MocapTrack-v0` envs) and
+//! `geta._native.track_clip` (one clip tracked end to end, with the evaluation's records).
+
+use crate::convert::kwargs_to_config;
+use baselines::tracking::evaluate::track_clip as run_clip;
+use baselines::tracking::policy::TrackerPolicy;
+use baselines::tracking::{Method, Minimize, TrackerConfig};
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn config(solver: &str, minimize: Option<&str>) -> PyResult<TrackerConfig> {
+    let method = match solver {
+        "algorithm1" => Method::Algorithm1,
+        "clarabel" => Method::Clarabel,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "solver must be 'algorithm1' or 'clarabel', got {other:?}"
+            )))
+        }
+    };
+    let minimize = match minimize {
+        None => Minimize::None,
+        Some("sum") => Minimize::Sum,
+        Some("max") => Minimize::Max,
+        Some(other) => {
+            return Err(PyValueError::new_err(format!(
+                "minimize must be None, 'sum' or 'max', got {other:?}"
+            )))
+        }
+    };
+    Ok(TrackerConfig {
+        method,
+        minimize,
+        ..TrackerConfig::default()
+    })
+}
+
+#[pyclass(name = "SocpTrackerPolicy", module = "geta._native")]
+pub struct PySocpTrackerPolicy {
+    inner: TrackerPolicy,
+}
+
+#[pymethods]
+impl PySocpTrackerPolicy {
+    #[new]
+    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None))]
+    fn new(
+        env_kwargs: &Bound<'_, PyDict>,
+        num_envs: usize,
+        solver: &str,
+        minimize: Option<&str>,
+    ) -> PyResult<Self> {
+        let kwargs = kwargs_to_config(Some(env_kwargs))?;
+        let inner = TrackerPolicy::for_env(&kwargs, num_envs, config(solver, minimize)?)
+            .map_err(value_error)?;
+        Ok(PySocpTrackerPolicy { inner })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    /// Optimized contact wrenches of env `i`'s last step, shape (2, 6): left and right foot,
+    /// [force; moment about the ankle] in world axes.
+    fn contact_wrenches<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if i >= self.inner.num_envs() {
+            return Err(PyValueError::new_err(format!(
+                "i must be < num_envs = {}, got {i}",
+                self.inner.num_envs()
+            )));
+        }
+        let r = self.inner.tracker(i).last();
+        let mut v = Vec::with_capacity(12);
+        for f in 0..2 {
+            v.extend_from_slice(r.link_wrench(f).as_slice());
+        }
+        Ok(Array2::from_shape_vec((2, 6), v)
+            .expect("12 values")
+            .into_pyarray(py))
+    }
+
+    /// Actions (num_envs × 25, scaled to [-1, 1]) for a batch of observations.
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let n = obs.shape()[0];
+        let obs = obs
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
+        let out = PyArray2::<f32>::zeros(py, [n, self.inner.action_dim()], false);
+        {
+            let mut rw = out.readwrite();
+            let actions = rw.as_slice_mut().expect("a new array is contiguous");
+            let inner = &mut self.inner;
+            py.detach(|| inner.act(obs, actions)).map_err(value_error)?;
+        }
+        Ok(out)
+    }
+}
+
+/// Tracks one clip from its first frame with the tracker on `MocapTrack-v0(**env_kwargs)`; a dict
+/// of per-step arrays (time, joint_error, root_error, root_angle, optimized and simulated foot
+/// wrenches (steps × 2 × 6), planted (steps × 2)) and fell, clip_duration, weight.
+#[pyfunction]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None))]
+fn track_clip<'py>(
+    py: Python<'py>,
+    env_kwargs: &Bound<'py, PyDict>,
+    solver: &str,
+    minimize: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kwargs = kwargs_to_config(Some(env_kwargs))?;
+    let config = config(solver, minimize)?;
+    let run = py
+        .detach(move || run_clip(&kwargs, config))
+        .map_err(value_error)?;
+    let d = PyDict::new(py);
+    let n = run.time.len();
+    d.set_item("time", PyArray1::from_slice(py, &run.time))?;
+    d.set_item("joint_error", PyArray1::from_slice(py, &run.joint_error))?;
+    d.set_item("root_error", PyArray1::from_slice(py, &run.root_error))?;
+    d.set_item("root_angle", PyArray1::from_slice(py, &run.root_angle))?;
+    let wrenches = |w: &[[f64; 12]]| {
+        numpy::ndarray::Array3::from_shape_vec((n, 2, 6), w.iter().flatten().copied().collect())
+            .expect("12 values a step")
+    };
+    d.set_item("optimized", wrenches(&run.optimized).into_pyarray(py))?;
+    d.set_item("simulated", wrenches(&run.simulated).into_pyarray(py))?;
+    let planted: Vec<bool> = run.planted.iter().flatten().copied().collect();
+    d.set_item(
+        "planted",
+        Array2::from_shape_vec((n, 2), planted)
+            .expect("2 a step")
+            .into_pyarray(py),
+    )?;
+    d.set_item("fell", run.fell)?;
+    d.set_item("clip_duration", run.clip_duration)?;
+    d.set_item("weight", run.weight)?;
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySocpTrackerPolicy>()?;
+    m.add_function(wrap_pyfunction!(track_clip, m)?)
+}

@@ -1,0 +1,49 @@
+"""geta.baselines.SOCPTracker on geta/MocapTrack-v0: it keeps the robot up at the start of a clip, acts on
+a vector env's whole batch exactly as on each env alone, and rejects envs and options it cannot drive."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import geta
+
+
+def test_the_tracker_keeps_the_robot_up_at_the_start_of_a_clip():
+    env = gym.make("geta/MocapTrack-v0", clip="cmu_02_05", start="beginning")
+    policy = geta.baselines.SOCPTracker(env)
+    obs, _ = env.reset(seed=0)
+    worst = 0.0
+    for _ in range(200):
+        action, _ = policy.predict(obs)
+        assert action.shape == (25,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1)
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not terminated and not truncated
+        worst = max(worst, info["joint_error"])
+    assert worst < 0.15
+    wrenches = policy.contact_wrenches()
+    # Both feet planted: together they carry about the robot's weight (65 kg).
+    assert wrenches.shape == (2, 6)
+    assert 0.5 * 637.65 < wrenches[:, 2].sum() < 1.5 * 637.65
+
+
+def test_a_batch_acts_like_its_envs_one_by_one():
+    vec = gym.make_vec("geta/MocapTrack-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    batch = geta.baselines.SOCPTracker(vec)
+    obs, _ = vec.reset(seed=5)
+    actions, _ = batch.predict(obs)
+    assert actions.shape == (2, 25)
+    single = geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"))
+    for i in range(2):
+        np.testing.assert_array_equal(single.predict(obs[i])[0], actions[i])
+
+
+def test_bad_envs_and_options_are_rejected():
+    with pytest.raises(ValueError, match="MocapTrack"):
+        geta.baselines.SOCPTracker(gym.make("geta/FrontalBalance-v0"))
+    with pytest.raises(ValueError, match="solver"):
+        geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"), solver="newton")
+    with pytest.raises(ValueError, match="control"):
+        geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0", control="position"))
+    policy = geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"))
+    with pytest.raises(ValueError, match="row"):
+        policy.predict(np.zeros((3, 126), dtype=np.float32))
