@@ -82,9 +82,16 @@ def main() -> None:
         joint = np.sqrt(np.mean(run["joint_error"] ** 2))
         root = np.sqrt(np.mean(run["root_error"] ** 2))
         feet = " | ".join(f"{wrench[f, :3].max():.3f} / {wrench[f, 3:].max():.3f}" for f in range(2))
-        fell = "yes" if run["fell"] else "no"
+        # The env terminates on a fall (or a pose error) and truncates at the clip's end, or earlier
+        # when the simulation diverges.
+        if run["fell"]:
+            ended = "fell"
+        elif reached >= run["clip_duration"] - 0.01:
+            ended = "clip end"
+        else:
+            ended = "diverged"
         rows.append(
-            f"| {clip} | {run['clip_duration']:.2f} | {reached:.2f} | {fell} | {joint:.3f} | {root:.3f} "
+            f"| {clip} | {run['clip_duration']:.2f} | {reached:.2f} | {ended} | {joint:.3f} | {root:.3f} "
             f"| {feet} | {wall:.1f} |"
         )
         print(rows[-1], flush=True)
@@ -102,7 +109,7 @@ def main() -> None:
         "the wrench columns give the largest component RMS of optimized minus simulated wrench per foot "
         "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m).",
         "",
-        "| clip | duration (s) | reached (s) | fell | joint RMS (rad) | root RMS (m) "
+        "| clip | duration (s) | reached (s) | ended | joint RMS (rad) | root RMS (m) "
         "| left force / moment | right force / moment | wall (s) |",
         "|---|---|---|---|---|---|---|---|---|",
         *rows,
