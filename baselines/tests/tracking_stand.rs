@@ -81,3 +81,63 @@ fn a_standing_reference_is_held_with_algorithm1() {
 fn a_standing_reference_is_held_with_clarabel() {
     stand(Method::Clarabel, 0.5);
 }
+
+/// A smooth feasible motion with both feet planted: arms and waist swing sinusoidally about the
+/// stance (base and legs held), q̇ and q̈ analytic.
+#[test]
+fn a_swinging_upper_body_is_tracked() {
+    let robot = humanoid(Feet::Flat);
+    let q0 = standing(&robot);
+    let swing: Vec<(usize, f64)> = [
+        ("waist_yaw", 0.3),
+        ("waist_pitch", 0.15),
+        ("l_shoulder_pitch", 0.8),
+        ("r_shoulder_pitch", -0.8),
+        ("l_shoulder_roll", 0.25),
+        ("r_elbow_pitch", -0.15),
+    ]
+    .iter()
+    .map(|&(n, a)| (robot.joints.iter().position(|j| j.name == n).unwrap(), a))
+    .collect();
+    let w = 2.0 * std::f64::consts::PI * 0.5;
+    let mut tracker = Tracker::new(
+        &robot,
+        &FEET_LINKS,
+        TrackerConfig {
+            kp: 400.0,
+            kd: 40.0,
+            ..TrackerConfig::default()
+        },
+    )
+    .unwrap();
+    let mut sim = Sim::new(&robot, &q0);
+    let (mut q, mut v, mut a) = (q0.clone(), vec![0.0; robot.nv], vec![0.0; robot.nv]);
+    let faces = [ContactState::Face; 2];
+    let (mut err2, mut n, mut worst_tilt) = (0.0, 0usize, 0.0f64);
+    for k in 0..1500 {
+        let t = k as f64 * sim.world.dt();
+        for &(j, amp) in &swing {
+            q[BASE_NQ + j] = q0[BASE_NQ + j] + amp * (w * t).sin();
+            v[6 + j] = amp * w * (w * t).cos();
+            a[6 + j] = -amp * w * w * (w * t).sin();
+        }
+        let reference = Reference {
+            q: &q,
+            v: &v,
+            a: &a,
+            contacts: &faces,
+        };
+        let r = sim.step(&mut tracker, &reference);
+        worst_tilt = worst_tilt.max(tilt(&r.q));
+        for &(j, _) in &swing {
+            err2 += (r.q[BASE_NQ + j] - q[BASE_NQ + j]).powi(2);
+            n += 1;
+        }
+    }
+    let rms = (err2 / n as f64).sqrt();
+    eprintln!(
+        "3 s of upper-body swing: RMS error of the swinging joints {rms:.4} rad, pelvis tilt up to {worst_tilt:.4} rad"
+    );
+    assert!(rms < 0.03, "joint RMS error {rms}");
+    assert!(worst_tilt < 0.05, "{worst_tilt}");
+}

@@ -49,7 +49,9 @@ pub struct TrackerConfig {
     pub norm: ForceNorm,
     /// W_q = w_q I.
     pub w_q: f64,
-    /// W_τ = torque_weight / τ_max² per joint: the torque-limit penalty of §4.4.2.2.
+    /// W_τ = torque_weight / τ_max² per joint: the torque-limit penalty of §4.4.2.2. It also
+    /// prices the internal forces of a double support (torques in the closed chain's null space):
+    /// at 1e-3 they grew unchecked and a swinging upper body tipped the pelvis within 3 s.
     pub torque_weight: f64,
     /// Penalize the contact-link rows (weight `link_weight`) instead of constraining them; forced
     /// when 6N_C > N_J.
@@ -74,7 +76,7 @@ impl Default for TrackerConfig {
             minimize: Minimize::None,
             norm: ForceNorm::Normal,
             w_q: 1.0,
-            torque_weight: 1e-3,
+            torque_weight: 1.0,
             penalize_links: false,
             link_weight: 1e4,
             spread_forces: true,
