@@ -104,7 +104,8 @@ def main() -> None:
     lines = [
         "# SOCP tracker on shipped clips (`python evals/eval_tracking.py`)",
         "",
-        f"Solver `{args.solver}`, default `TrackerConfig` (kp 100, kd 20, mu 0.8, 1 cm sole margin), "
+        f"Solver `{args.solver}`, default `TrackerConfig` (kp 100, kd 20, mu 0.8, torque weight 1, "
+        "1 cm sole margin), "
         "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. Errors are RMS over the steps run; "
         "the wrench columns give the largest component RMS of optimized minus simulated wrench per foot "
         "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m).",
