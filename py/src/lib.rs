@@ -10,6 +10,7 @@ mod envs_py;
 mod gait_py;
 mod mocap_py;
 mod model_py;
+mod tracker_policy_py;
 mod tracking_py;
 mod vector_py;
 
@@ -24,5 +25,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     vector_py::register(m)?;
     baselines_py::register(m)?;
     gait_py::register(m)?;
+    tracker_policy_py::register(m)?;
     Ok(())
 }

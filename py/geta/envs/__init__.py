@@ -4,6 +4,7 @@ from geta.envs.base import GetaEnv
 from geta.envs.cyclic_gait_v0 import CyclicGaitEnv
 from geta.envs.cylinder_balance_v0 import CylinderBalanceEnv
 from geta.envs.frontal_balance_v0 import FrontalBalanceEnv
+from geta.envs.mocap_track_v0 import MocapTrackEnv
 from geta.envs.sagittal_cylinder_v0 import SagittalCylinderEnv
 
 __all__ = [
@@ -11,5 +12,6 @@ __all__ = [
     "CylinderBalanceEnv",
     "FrontalBalanceEnv",
     "GetaEnv",
+    "MocapTrackEnv",
     "SagittalCylinderEnv",
 ]
