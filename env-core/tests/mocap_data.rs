@@ -436,3 +436,41 @@ fn corrected_planted_feet_do_not_slide_or_sink() {
         }
     }
 }
+
+/// The same CMU trial in two formats (ASF/AMC and cgspeed BVH, whose frame k + 1 is AMC frame k)
+/// retargets to the same joint angles: a check of the joint map's names and of the conventions.
+#[test]
+fn asf_amc_and_bvh_of_01_01_retarget_to_the_same_robot_motion() {
+    let (Some(a), Some(c), Some(b)) = (
+        shared("cmu/01.asf"),
+        shared("cmu/01_01.amc"),
+        shared("cmu/01_01_cgspeed.bvh"),
+    ) else {
+        return;
+    };
+    let dt = 1.0 / 120.0;
+    // 3 s of jumps; the BVH's T-pose frame 0 dropped.
+    let amc = asf::load(&a, &c, asf::AmcOptions::default())
+        .unwrap()
+        .subclip(0.0, 3.0)
+        .unwrap();
+    let bvh = mocap::load(&b).unwrap().subclip(dt, 3.0 + dt).unwrap();
+    let robot = env_core::model::humanoid::humanoid(env_core::model::humanoid::Feet::Flat);
+    let map = mocap::JointMap::geta();
+    let options = mocap::RetargetOptions::default();
+    let ra = mocap::retarget(&amc, &robot, &map, &options).unwrap();
+    let rb = mocap::retarget(&bvh, &robot, &map, &options).unwrap();
+    assert_eq!(ra.num_frames(), rb.num_frames());
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 0..ra.num_frames() {
+        let (qa, _, _) = ra.frame(k);
+        let (qb, _, _) = rb.frame(k);
+        for j in 7..robot.nq {
+            sum += (qa[j] - qb[j]).powi(2);
+            n += 1;
+        }
+    }
+    let rms = (sum / n as f64).sqrt();
+    eprintln!("01_01 ASF/AMC vs BVH retargeted: joint-angle RMS difference {rms} rad");
+    assert!(rms < 0.03, "joint angles differ by {rms} rad RMS");
+}
