@@ -1,0 +1,61 @@
+"""gymnasium face of geta/MocapTrack-v0: check_env, reference state initialization, errors, rendering."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import geta  # noqa: F401  (registers the envs)
+
+ENV = "geta/MocapTrack-v0"
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"clip": "deepmimic_walk", "observe": "sensors", "control": "position", "future_frames": 0}],
+)
+def test_check_env_passes(kwargs):
+    env = gym.make(ENV, **kwargs)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    others = [w for w in caught if "infinity" not in str(w.message)]
+    assert not others, [str(w.message) for w in others]
+
+
+def test_a_reset_starts_on_the_reference_and_tracks_it_for_a_step():
+    env = gym.make(ENV, clip="deepmimic_punch", start="beginning")
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (61 + 1 + 2 * 32,) and obs.dtype == np.float32
+    assert info["reference_time"] == 0.0 and info["pose_error"] < 1e-9
+    _, reward, terminated, truncated, info = env.step(np.zeros(25, dtype=np.float32))
+    terms = sum(info[k] for k in info if k.startswith("reward_"))
+    assert reward == pytest.approx(terms)
+    # One 2 ms step from the reference state: still close to it.
+    assert reward > 0.5 and not terminated and not truncated
+    assert info["reference_time"] == pytest.approx(0.002)
+
+
+def test_bad_kwargs_raise_value_errors_naming_them(tmp_path):
+    with pytest.raises(ValueError, match="start"):
+        gym.make(ENV, start="middle")
+    with pytest.raises(ValueError, match="cmu_02_05"):
+        gym.make(ENV, clip="no_such_clip")
+    broken = tmp_path / "broken.bvh"
+    broken.write_text(
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n"
+        "  CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
+        "  End Site\n  {\n    OFFSET 0 1 0\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0 0 zero 0\n"
+    )
+    with pytest.raises(ValueError, match=r"broken\.bvh:14"):
+        gym.make(ENV, clip=str(broken))
+
+
+def test_rgb_array_frames_show_the_robot_and_its_reference_ghost():
+    env = gym.make(ENV, clip="cmu_02_05", start="beginning", render_mode="rgb_array", width=96, height=96)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5.0
