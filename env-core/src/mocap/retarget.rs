@@ -11,9 +11,14 @@
 //!   `F(a, b, c)` with first axis along `b − a` and third along `(b − a) × (c − a)`. The robot's own
 //!   triangle in a calibration pose gives the constant `K = R_linkᵀ F` (link frame to triangle
 //!   frame), so the link's target world orientation is `R = F_mocap K⁻¹`. Where the triangle
-//!   degenerates (its angle at `a` below 6-11°, e.g. a straight arm), the target fades to the
+//!   degenerates (its angle at `a` below 6-11°, e.g. a straight knee), the target fades to the
+//!   frame of `b − a` and an optional hint direction (the thigh's: ankle → toe, so a straight
+//!   leg's twist follows the foot), and where that degenerates too (a straight arm) to the
 //!   swing-only rotation: the link keeps its calibration orientation relative to its parent body,
-//!   turned by the smallest rotation that points `b − a` along the mocap's.
+//!   turned by the smallest rotation that points `b − a` along the mocap's. The frames must be
+//!   rigid on the link for this to be exact: three landmarks per foot cannot see the ankle's roll
+//!   about the ankle-toe line (a swinging foot rolls with its shank), and the thigh's twist is the
+//!   knee's bend plane (or the foot's heading), as a human knee is a hinge.
 //! - The joints between the parent body and the link are then solved from the relative rotation
 //!   `M = R_parentᵀ R`: the root sets the base orientation; three revolute joints with orthogonal
 //!   axes meeting at a point (the humanoid's waist, shoulders, hips, ankles) take the **Euler

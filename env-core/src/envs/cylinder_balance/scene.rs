@@ -24,8 +24,12 @@ fn point(v: Vector) -> Point3<f64> {
     Point3::new(v.x, v.y, v.z)
 }
 
-fn collider(scene: &mut Scene, co: &Collider, material: Material) {
-    let pose = co.position();
+/// Draws `co`, posed by its body (`body_pose`): a collider's own pose is synchronized only by a
+/// physics step, so it lags a state set directly (a reset by `Humanoid::set_state`).
+fn collider(scene: &mut Scene, co: &Collider, body_pose: &Pose, material: Material) {
+    let pose = &co
+        .position_wrt_parent()
+        .map_or(*co.position(), |local| body_pose * local);
     let shape = co.shape();
     if let Some(b) = shape.as_cuboid() {
         let h = b.half_extents;
@@ -63,8 +67,14 @@ pub fn draw(
     }
     for &h in &humanoid.built.bodies {
         let material = if feet.contains(&h) { FOOT } else { ROBOT };
-        for &ch in world.physics.bodies[h].colliders() {
-            collider(scene, &world.physics.colliders[ch], material);
+        let body = &world.physics.bodies[h];
+        for &ch in body.colliders() {
+            collider(
+                scene,
+                &world.physics.colliders[ch],
+                body.position(),
+                material,
+            );
         }
     }
     let pelvis = world.physics.bodies[humanoid.root_body()].center_of_mass();

@@ -217,4 +217,27 @@ mod tests {
         // The root's centre-of-mass offset alone would make it ~0.05 m/s (see kinematic_state).
         assert!(worst < 2e-3, "link velocities off by up to {worst} m/s");
     }
+
+    #[test]
+    fn a_state_set_far_from_the_build_pose_leaves_no_contact_behind() {
+        let robot = humanoid(Feet::Flat);
+        // Built at the neutral pose with the pelvis at z = 0: the legs deep in the floor.
+        let config = FlatGroundConfig::default();
+        let mut ground = FlatGround::new(&robot, &config, &robot.neutral()).expect("world");
+        let mut q = robot.neutral();
+        q[2] = 5.0;
+        let mut v = vec![0.0; robot.nv];
+        v[0] = 1.0;
+        ground.set_state(&q, &v).expect("set_state");
+        let n = robot.joints.len();
+        ground.step(&vec![0.0; n], &mut vec![0.0; n]).expect("step");
+        let (mut q1, mut v1) = (vec![0.0; robot.nq], vec![0.0; robot.nv]);
+        ground.state(&mut q1, &mut v1);
+        // Free fall: only gravity changed the velocity.
+        let expect = [1.0, 0.0, -9.81 * config.dt];
+        for k in 0..3 {
+            assert!((v1[k] - expect[k]).abs() < 1e-9, "v[{k}] = {}", v1[k]);
+        }
+        assert!(v1[3..].iter().all(|x| x.abs() < 1e-9), "{v1:?}");
+    }
 }

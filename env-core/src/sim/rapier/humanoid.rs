@@ -786,7 +786,25 @@ impl Humanoid {
                 gv[3 + k] = w[k];
             }
         }
-        self.set_joint_rates(world, &v[BASE_NV..])
+        self.set_joint_rates(world, &v[BASE_NV..])?;
+        self.sync_colliders(world);
+        Ok(())
+    }
+
+    /// Moves the colliders to their bodies' poses: rapier moves a collider with its body only in a
+    /// step, so after a direct state change the next step would collide (and a render would draw)
+    /// the colliders where they were.
+    fn sync_colliders(&self, world: &mut World) {
+        for &h in &self.built.bodies {
+            let pose = *world.physics.bodies[h].position();
+            for &ch in world.physics.bodies[h].colliders() {
+                if let Some(co) = world.physics.colliders.get_mut(ch) {
+                    if let Some(local) = co.position_wrt_parent().copied() {
+                        co.set_position(pose * local);
+                    }
+                }
+            }
+        }
     }
 
     /// Sets the joint rates (robot joint order), keeping everything else; for tests and resets.
