@@ -17,6 +17,8 @@ import os
 from geta import _native
 
 Motion = _native.Motion
+#: A retargeted reference trajectory (``Motion.retarget(robot)``), as ``geta/MocapTrack-v0`` tracks it.
+Reference = _native.Reference
 
 #: Names of the contact-state codes returned by ``Motion.contacts()``: ``CONTACT_STATES[code]``.
 CONTACT_STATES = ("none", "point", "edge", "face")
@@ -62,4 +64,4 @@ def load(
     )
 
 
-__all__ = ["CONTACT_STATES", "Motion", "clips", "describe", "load"]
+__all__ = ["CONTACT_STATES", "Motion", "Reference", "clips", "describe", "load"]

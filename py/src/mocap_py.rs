@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use env_core::mocap::{
-    self, asf::AmcOptions, bvh::BvhOptions, clips, ContactOptions, CorrectionOptions, LoadOptions,
-    MocapError, Motion, Pose, PoseRates,
+    self, asf::AmcOptions, bvh::BvhOptions, clips, ContactOptions, CorrectionOptions, JointMap,
+    LoadOptions, MocapError, Motion, Pose, PoseRates, Reference, RetargetOptions,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -14,6 +14,18 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+/// `(q, v, a)` of every frame and at one time, as numpy arrays.
+type Frames<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+);
+type State<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
 
 /// A root vector (3,) and a per-joint array (J, n), as numpy arrays.
 type RootAndJoints<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
@@ -213,6 +225,26 @@ impl PyMotion {
         Ok(d)
     }
 
+    /// The reference trajectory of this motion on a robot (`"geta"`, `"geta_feet"` or a URDF path
+    /// with the humanoid's link names), as `geta/MocapTrack-v0` tracks it; see `Reference`.
+    #[pyo3(signature = (robot = "geta"))]
+    fn retarget(&self, robot: &str) -> PyResult<PyReference> {
+        let r = env_core::envs::tracking_robot(robot)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let inner = mocap::retarget(
+            &self.inner,
+            &r,
+            &JointMap::geta(),
+            &RetargetOptions::default(),
+        )
+        .map_err(err)?;
+        Ok(PyReference {
+            inner,
+            nq: r.nq,
+            nv: r.nv,
+        })
+    }
+
     /// A copy whose planted feet neither slide nor sink (contacts detected with the given
     /// thresholds; the leg chains re-solved by two-bone IK, the rest unchanged).
     #[pyo3(signature = (height_tol = 0.03, speed_tol = 0.3, blend_time = 0.2))]
@@ -268,6 +300,71 @@ fn mocap_load_file(
     })
 }
 
+/// A retarget: `q_ref(t)` in the robot's `q` layout (see `geta.model`), `v_ref`, `a_ref` by
+/// finite differences, and each foot's contact state (`Motion.retarget`; the conventions are
+/// those of Rust's `env_core::mocap::retarget`).
+#[pyclass(name = "Reference", module = "geta._native", frozen)]
+pub struct PyReference {
+    inner: Reference,
+    nq: usize,
+    nv: usize,
+}
+
+#[pymethods]
+impl PyReference {
+    #[getter]
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    /// Seconds between frames.
+    #[getter]
+    fn frame_time(&self) -> f64 {
+        self.inner.frame_time()
+    }
+
+    /// `(num_frames − 1) · frame_time` (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    #[getter]
+    fn num_frames(&self) -> usize {
+        self.inner.num_frames()
+    }
+
+    /// Robot length over mocap length (leg lengths).
+    #[getter]
+    fn scale(&self) -> f64 {
+        self.inner.scale()
+    }
+
+    /// Frame configurations, velocities and accelerations: (F, nq), (F, nv), (F, nv).
+    fn frames<'py>(&self, py: Python<'py>) -> Frames<'py> {
+        let nf = self.inner.num_frames();
+        let q = Array2::from_shape_fn((nf, self.nq), |(k, i)| self.inner.frame(k).0[i]);
+        let v = Array2::from_shape_fn((nf, self.nv), |(k, i)| self.inner.frame(k).1[i]);
+        let a = Array2::from_shape_fn((nf, self.nv), |(k, i)| self.inner.frame(k).2[i]);
+        (q.into_pyarray(py), v.into_pyarray(py), a.into_pyarray(py))
+    }
+
+    /// `(q, v, a)` at time `t` (clamped to the clip), interpolated between frames.
+    fn sample<'py>(&self, py: Python<'py>, t: f64) -> PyResult<State<'py>> {
+        if !t.is_finite() {
+            return Err(PyValueError::new_err(format!("t must be finite, got {t}")));
+        }
+        let (q, v, a) = self.inner.sample(t);
+        Ok((q.into_pyarray(py), v.into_pyarray(py), a.into_pyarray(py)))
+    }
+
+    /// Contact codes of the left and right foot at time `t` (nearest frame; 0 none, 1 point,
+    /// 2 edge, 3 face, `geta.mocap.CONTACT_STATES[code]`).
+    fn contacts(&self, t: f64) -> Vec<u8> {
+        self.inner.contacts(t).iter().map(|&c| c as u8).collect()
+    }
+}
+
 /// (name, description) of every shipped clip.
 #[pyfunction]
 fn mocap_clips() -> Vec<(&'static str, &'static str)> {
@@ -279,6 +376,7 @@ fn mocap_clips() -> Vec<(&'static str, &'static str)> {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyMotion>()?;
+    m.add_class::<PyReference>()?;
     m.add_function(wrap_pyfunction!(mocap_load_clip, m)?)?;
     m.add_function(wrap_pyfunction!(mocap_load_file, m)?)?;
     m.add_function(wrap_pyfunction!(mocap_clips, m)?)?;

@@ -59,3 +59,18 @@ def test_rgb_array_frames_show_the_robot_and_its_reference_ghost():
     frame = env.render()
     assert frame.shape == (96, 96, 3) and frame.dtype == np.uint8
     assert frame.std() > 5.0
+
+
+def test_a_retargeted_reference_matches_the_env_and_names_missing_links(tmp_path):
+    reference = geta.mocap.load("deepmimic_walk").retarget("geta")
+    q, v, a = reference.frames()
+    assert q.shape == (reference.num_frames, 32) and v.shape == a.shape == (reference.num_frames, 31)
+    assert reference.duration == pytest.approx((reference.num_frames - 1) * reference.frame_time)
+    q0, v0, _ = reference.sample(0.0)
+    np.testing.assert_allclose(q0, q[0])
+    assert set(reference.contacts(0.0)) <= {0, 1, 2, 3}
+    env = gym.make(ENV, clip="deepmimic_walk", start="beginning")
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs[:30], q0[2:], atol=1e-6)
+    with pytest.raises(ValueError, match="robot"):
+        geta.mocap.load("deepmimic_walk").retarget(str(tmp_path / "missing.urdf"))

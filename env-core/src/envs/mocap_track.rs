@@ -149,8 +149,8 @@ pub struct MocapTrack {
     diverged: bool,
 }
 
-/// The robot of the `robot` kwarg.
-fn load_robot(name: &str) -> Result<Robot, EnvError> {
+/// The robot of the `robot` kwarg: `"geta"` (flat feet), `"geta_feet"` or a URDF path.
+pub fn load_robot(name: &str) -> Result<Robot, EnvError> {
     match name {
         "geta" => Ok(humanoid(Feet::Flat)),
         "geta_feet" => Ok(humanoid(Feet::Geta)),

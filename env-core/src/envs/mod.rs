@@ -20,7 +20,8 @@ pub use cylinder_balance::{
 };
 pub use frontal_balance::{FrontalBalance, FrontalConfig};
 pub use mocap_track::{
-    MocapTrack, MocapTrackConfig, Start as TrackStart, TrackObserve, TrackingWeights,
+    load_robot as tracking_robot, MocapTrack, MocapTrackConfig, Start as TrackStart, TrackObserve,
+    TrackingWeights,
 };
 pub use push::{PushConfig, PushTime};
 pub use reward::{RewardTerms, RewardWeights};
