@@ -181,3 +181,22 @@ fn bad_input_is_a_clear_error() {
     .to_string();
     assert!(err.contains("cylinder_radius"), "{err}");
 }
+
+#[test]
+fn config_keys_set_their_field_and_unknown_ones_list_the_known() {
+    let mut c = FullBodyConfig::default();
+    for (k, key) in FullBodyConfig::FIELDS.iter().enumerate() {
+        c.set(key, 1.0 + k as f64).unwrap();
+    }
+    assert_eq!(c.dt, 1.0);
+    assert_eq!(c.w_cop, [15.0, 16.0]);
+    assert_eq!(c.cop_margin, 23.0);
+    assert_eq!(c.pid_lateral.r, 31.0);
+    let err = c.set("w_posture", 1.0).unwrap_err().to_string();
+    assert!(
+        err.contains("w_posture") && err.contains("kp_joint"),
+        "{err}"
+    );
+    c.dt = -1.0;
+    assert!(c.validate().unwrap_err().to_string().contains("dt"));
+}

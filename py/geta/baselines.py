@@ -96,3 +96,73 @@ class LQRBalance:
         actions = self._native.act(batch, np.ascontiguousarray(start))
         self._started[:] = True
         return (actions[0] if single else actions), state
+
+
+CYLINDER_BALANCE = "geta/CylinderBalance-v0"
+# The env kwargs the controller's model depends on, with the env's documented defaults.
+_FULL_BODY_KWARGS = {
+    "feet": "flat",
+    "cylinder_radius": 0.254,
+    "cylinder_mass": 157.0,
+    "control": "torque",
+    "observe": "sensors",
+}
+
+
+class FullBodyBalance:
+    """The full-body balance controller of Zheng's chapter 2 for ``geta/CylinderBalance-v0``.
+
+    Each control step (in Rust, one call for the whole batch) it measures the COP from the ankle
+    force/torque sensors (2.16)-(2.20), the simplified models' configuration (§2.5.3) and the COM from
+    forward kinematics on geta's own model of the humanoid; estimates the pelvis and cylinder states
+    from the sensors (or takes them from ``observe="privileged"``); runs the sagittal (flat or geta)
+    and frontal LQR loops on models lumped from the humanoid; and maps the desired COP to joint
+    torques by the QP (2.21)-(2.29), or with ``control="position"`` to joint targets by the PID (2.30).
+
+    Args:
+        env: a ``geta/CylinderBalance-v0`` env, a vector env of one, or a wrapper of either. Its
+            ``feet``, ``cylinder_radius``, ``cylinder_mass``, ``control`` and ``observe`` kwargs
+            configure the controller's model.
+        config: overrides of ``FullBodyConfig::default()`` by field name (gains ``kp_joint``,
+            ``kd_joint``, weights ``w_cop_sagittal``, ``w_contact``, ..., PID ``pid_sagittal_kp``, ...,
+            control period ``dt``); an unknown key is a ``ValueError`` that lists the known ones.
+    """
+
+    def __init__(self, env, config: dict[str, float] | None = None):
+        env_id, kwargs, num_envs = _env_identity(env)
+        if env_id != CYLINDER_BALANCE:
+            raise ValueError(f"FullBodyBalance supports {CYLINDER_BALANCE}, got {env_id!r}")
+        model = {k: kwargs.get(k, default) for k, default in _FULL_BODY_KWARGS.items()}
+        self._native = _native.FullBodyBalance(num_envs=num_envs, config=config, **model)
+        self.num_envs = num_envs
+        self._started = np.zeros(num_envs, dtype=bool)
+
+    @property
+    def models(self) -> dict[str, float]:
+        """The simplified models' parameters lumped from the humanoid and the cylinder."""
+        return self._native.models
+
+    def desired_cop(self, i: int = 0) -> np.ndarray:
+        """Env ``i``'s desired COP (world x, y, z) of the last step."""
+        return self._native.desired_cop(i)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """SB3's signature: returns ``(action, state)``; ``state`` is unused (the controller lives in Rust).
+
+        ``episode_start[i]`` true makes env i's current pose its posture reference and restarts its
+        loops at the measured configuration; without it, the first call of each env starts an episode.
+        """
+        obs = np.asarray(observation, dtype=np.float32)
+        single = obs.ndim == 1
+        batch = np.ascontiguousarray(obs.reshape(1, -1) if single else obs)
+        if batch.ndim != 2 or batch.shape[0] != self.num_envs:
+            raise ValueError(f"observation must have {self.num_envs} row(s), got shape {obs.shape}")
+        if episode_start is None:
+            start = ~self._started
+        else:
+            start = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if start.shape != (self.num_envs,):
+                raise ValueError(f"episode_start must have {self.num_envs} entries, got {start.shape}")
+        actions = self._native.act(batch, np.ascontiguousarray(start))
+        self._started[:] = True
+        return (actions[0] if single else actions), state

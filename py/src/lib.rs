@@ -7,6 +7,7 @@ mod baselines_py;
 mod control_py;
 mod convert;
 mod envs_py;
+mod full_body_py;
 mod mocap_py;
 mod model_py;
 mod tracking_py;
@@ -22,5 +23,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     mocap_py::register(m)?;
     vector_py::register(m)?;
     baselines_py::register(m)?;
+    full_body_py::register(m)?;
     Ok(())
 }

@@ -59,6 +59,11 @@ pub struct FullBodyConfig {
     pub flat_r_o: f64,
     /// Below this normal load (N) the feet have no COP and the measurement falls back to P0.
     pub min_normal_force: f64,
+    /// The fraction of the sole's support (`HumanoidGeometry::support`) the desired COP may use,
+    /// and with it the sagittal loop's ankle-torque limit m g · cop_margin · (support half-width):
+    /// the closed-form mapping has no inequalities, so a desired COP past the tooth edge tips the
+    /// foot on the cylinder, which the geta model (feet rigid on the cylinder) cannot see.
+    pub cop_margin: f64,
     /// Sagittal and lateral PIDs of the position mapping.
     pub pid_sagittal: PidGains,
     pub pid_lateral: PidGains,
@@ -88,6 +93,7 @@ impl Default for FullBodyConfig {
             flat_r: 0.1,
             flat_r_o: 1e-3,
             min_normal_force: 20.0,
+            cop_margin: 0.8,
             pid_sagittal: PidGains {
                 kp: 0.5,
                 ki: 0.0,
@@ -105,6 +111,87 @@ impl Default for FullBodyConfig {
 }
 
 impl FullBodyConfig {
+    /// The names [`Self::set`] accepts.
+    pub const FIELDS: [&'static str; 31] = [
+        "dt",
+        "gravity",
+        "kp_joint",
+        "kd_joint",
+        "kp_base",
+        "kd_base",
+        "kd_contact",
+        "w_joint",
+        "w_ankle",
+        "w_base_linear",
+        "w_base_angular",
+        "w_cylinder",
+        "w_contact",
+        "w_floor",
+        "w_cop_sagittal",
+        "w_cop_lateral",
+        "w_tau",
+        "w_force",
+        "w_moment",
+        "flat_r",
+        "flat_r_o",
+        "min_normal_force",
+        "cop_margin",
+        "pid_sagittal_kp",
+        "pid_sagittal_ki",
+        "pid_sagittal_kd",
+        "pid_sagittal_r",
+        "pid_lateral_kp",
+        "pid_lateral_ki",
+        "pid_lateral_kd",
+        "pid_lateral_r",
+    ];
+
+    /// Sets one field by name (the PID gains as `pid_<plane>_<gain>`, W_P as `w_cop_<plane>`);
+    /// [`Self::validate`] checks the values.
+    pub fn set(&mut self, key: &str, value: f64) -> Result<(), ControlError> {
+        let slot = match key {
+            "dt" => &mut self.dt,
+            "gravity" => &mut self.gravity,
+            "kp_joint" => &mut self.kp_joint,
+            "kd_joint" => &mut self.kd_joint,
+            "kp_base" => &mut self.kp_base,
+            "kd_base" => &mut self.kd_base,
+            "kd_contact" => &mut self.kd_contact,
+            "w_joint" => &mut self.w_joint,
+            "w_ankle" => &mut self.w_ankle,
+            "w_base_linear" => &mut self.w_base_linear,
+            "w_base_angular" => &mut self.w_base_angular,
+            "w_cylinder" => &mut self.w_cylinder,
+            "w_contact" => &mut self.w_contact,
+            "w_floor" => &mut self.w_floor,
+            "w_cop_sagittal" => &mut self.w_cop[0],
+            "w_cop_lateral" => &mut self.w_cop[1],
+            "w_tau" => &mut self.w_tau,
+            "w_force" => &mut self.w_force,
+            "w_moment" => &mut self.w_moment,
+            "flat_r" => &mut self.flat_r,
+            "flat_r_o" => &mut self.flat_r_o,
+            "min_normal_force" => &mut self.min_normal_force,
+            "cop_margin" => &mut self.cop_margin,
+            "pid_sagittal_kp" => &mut self.pid_sagittal.kp,
+            "pid_sagittal_ki" => &mut self.pid_sagittal.ki,
+            "pid_sagittal_kd" => &mut self.pid_sagittal.kd,
+            "pid_sagittal_r" => &mut self.pid_sagittal.r,
+            "pid_lateral_kp" => &mut self.pid_lateral.kp,
+            "pid_lateral_ki" => &mut self.pid_lateral.ki,
+            "pid_lateral_kd" => &mut self.pid_lateral.kd,
+            "pid_lateral_r" => &mut self.pid_lateral.r,
+            _ => {
+                return Err(ControlError::InvalidValue {
+                    name: "config",
+                    reason: format!("unknown key {key:?}; known: {}", Self::FIELDS.join(", ")),
+                })
+            }
+        };
+        *slot = value;
+        Ok(())
+    }
+
     pub fn validate(&self) -> Result<(), ControlError> {
         let positive = [("dt", self.dt), ("gravity", self.gravity)];
         for (name, v) in positive {
@@ -164,6 +251,12 @@ impl FullBodyConfig {
                     reason: format!("must be finite and > 0, got {v}"),
                 });
             }
+        }
+        if !(self.cop_margin > 0.0 && self.cop_margin <= 1.0) {
+            return Err(ControlError::InvalidValue {
+                name: "cop_margin",
+                reason: format!("must be in (0, 1], got {}", self.cop_margin),
+            });
         }
         Ok(())
     }

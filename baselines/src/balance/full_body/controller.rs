@@ -124,8 +124,12 @@ impl FullBodyBalance {
         let geometry = HumanoidGeometry::humanoid(feet);
         let cylinder = CylinderParams::solid(cylinder_radius, cylinder_mass)?;
         let models = SimplifiedModels::derive(&geometry, &cylinder, config.gravity);
+        // The ankle torque the sole can take with its COP inside cop_margin of the support.
+        let half_support = 0.5 * (geometry.support[1] - geometry.support[0]);
         let ankle_torque =
-            geometry.effort[geometry.ankle_pitch[0]] + geometry.effort[geometry.ankle_pitch[1]];
+            (geometry.robot.total_mass() * config.gravity * config.cop_margin * half_support).min(
+                geometry.effort[geometry.ankle_pitch[0]] + geometry.effort[geometry.ankle_pitch[1]],
+            );
         let (sagittal, geta_cop) = match models.geta {
             None => {
                 let mut c = BalanceConfig::sagittal_flat_default();
@@ -327,6 +331,15 @@ impl FullBodyBalance {
                 .desired_cop_of(&st.sagittal, [p0.x, p0.z])
                 .unwrap_or([p0.x, p0.z]),
         };
+        // Keep the desired COP where the soles can put it (see `FullBodyConfig::cop_margin`).
+        let t = est.plane.tangent();
+        let s = (Vector3::new(xz[0], p0.y, xz[1]) - p0).dot(&t);
+        let (back, front) = (
+            cfg.cop_margin * geometry.support[0],
+            cfg.cop_margin * geometry.support[1],
+        );
+        let s_clamped = s.clamp(back, front);
+        let xz = [xz[0] + (s_clamped - s) * t.x, xz[1] + (s_clamped - s) * t.z];
         let y_des = st.frontal.frontal_desired_cop().unwrap_or(mid_y);
         st.cop_des = Vector3::new(xz[0], y_des, xz[1]);
 

@@ -72,6 +72,9 @@ pub struct HumanoidGeometry {
     pub h_t: f64,
     /// Half-spacing of the tooth contact edges (geta; 0 for flat feet).
     pub a_t: f64,
+    /// The COP's range along the sole from `plane_point` (back, front): the outer tooth edges
+    /// (geta) or the heel and toe (flat). A COP outside it tips the foot.
+    pub support: [f64; 2],
     /// Joint indices (into `Robot::joints`) of the left and right ankle pitch and roll.
     pub ankle_pitch: [usize; 2],
     pub ankle_roll: [usize; 2],
@@ -114,10 +117,10 @@ impl HumanoidGeometry {
                 name: "robot",
                 reason: "the foot link has no box collision, so it has no sole".into(),
             })?;
-        let (model_ankle, plane_point, h_t, a_t) = match feet {
+        let (model_ankle, plane_point, h_t, a_t, support) = match feet {
             Feet::Flat => {
                 let p = Vector3::new(0.0, 0.0, -sole.ankle_height);
-                (p, p, 0.0, 0.0)
+                (p, p, 0.0, 0.0, [-sole.ankle_to_heel, sole.ankle_to_toe])
             }
             Feet::Geta => {
                 let mid = 0.5 * (sole.ankle_to_toe - sole.ankle_to_heel);
@@ -127,6 +130,7 @@ impl HumanoidGeometry {
                     Vector3::new(mid, 0.0, -sole.ankle_height),
                     sole.ankle_height,
                     a_t,
+                    [-a_t, a_t],
                 )
             }
         };
@@ -143,6 +147,7 @@ impl HumanoidGeometry {
             plane_point,
             h_t,
             a_t,
+            support,
             ankle_pitch,
             ankle_roll,
             effort,

@@ -1,0 +1,121 @@
+//! `FullBodyBalance` closing the loop on `geta/CylinderBalance-v0` (rapier): the simulated robot is
+//! the independent reference. It must hold the robot on the free cylinder and recover from the
+//! dissertation's hip pushes (20 N flat, 40 N geta, 100 ms).
+//!
+//! The torque-controlled cases are ignored while they fail (the 100-seed figures are evals/eval_full_body_push.py's). Run with
+//! `GETA_DEBUG=1 cargo test -p baselines --test full_body_closed_loop -- --ignored --nocapture` for a
+//! trace every 20 ms: the loop's measured configuration beside the true foot pitch and cylinder roll.
+//! What it shows today: with geta feet the feet tip forward on the cylinder (true foot pitch 0.09 rad
+//! after 40 ms while the cylinder has turned 0.001 rad) under ankle torques that rise from the static
+//! 18 N·m to 30-47 N·m per foot; the geta model takes the feet to be rigid on the cylinder (θ0 = foot
+//! inclination), reads the tipping as cylinder roll, and its LQR answers with a desired COP further
+//! forward. The foot contact normal force chatters between ~100 and ~900 N at 2 ms.
+
+use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
+use env_core::env::{ConfigValue, Env};
+use env_core::envs::CylinderBalance;
+use env_core::model::humanoid::Feet;
+
+/// Runs one seeded episode of `seconds` with a push at 1 s; returns (survived, seconds run).
+fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (bool, f64) {
+    let (feet_name, control_name) = (
+        if feet == Feet::Flat { "flat" } else { "geta" },
+        if control == Control::Torque {
+            "torque"
+        } else {
+            "position"
+        },
+    );
+    let kwargs: Vec<(String, ConfigValue)> = vec![
+        ("feet".into(), ConfigValue::Str(feet_name.into())),
+        ("control".into(), ConfigValue::Str(control_name.into())),
+        ("observe".into(), ConfigValue::Str("privileged".into())),
+        ("push_force".into(), ConfigValue::Float(push)),
+        ("push_time".into(), ConfigValue::Float(1.0)),
+    ];
+    let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
+    let mut c = FullBodyBalance::for_env(
+        feet,
+        0.254,
+        157.0,
+        control,
+        ObserveMode::Privileged,
+        1,
+        FullBodyConfig::default(),
+    )
+    .unwrap();
+    env.reset(Some(seed)).unwrap();
+    let (od, nj, dt) = (env.spec().obs_dim(), env.spec().action_dim, env.spec().dt);
+    let keys = env.spec().info_keys.clone();
+    let key = |k: &str| keys.iter().position(|x| *x == k).unwrap();
+    let (mut obs32, mut obs, mut a) = (vec![0f32; od], vec![0.0; od], vec![0.0; nj]);
+    let mut info = vec![0.0; keys.len()];
+    let debug = std::env::var("GETA_DEBUG").is_ok();
+    let n = (seconds / dt).round() as usize;
+    for step in 0..n {
+        env.observe(&mut obs32);
+        for (d, s) in obs.iter_mut().zip(&obs32) {
+            *d = f64::from(*s);
+        }
+        c.act(&obs, &[step == 0], &mut a).unwrap();
+        let out = env.step(&a).unwrap();
+        env.info(&mut info);
+        if debug && step % 10 == 0 {
+            let e = c.estimate(0);
+            let g = c.geometry();
+            let r = env
+                .humanoid()
+                .link_pose(env.world(), g.foot_links[0])
+                .rotation;
+            let foot_pitch =
+                (-2.0 * (r.x * r.z - r.w * r.y)).atan2(1.0 - 2.0 * (r.y * r.y + r.z * r.z));
+            let p = 72;
+            let cylinder_roll = 2.0 * obs[p + 10].atan2(obs[p + 12]);
+            let ap = g.ankle_pitch;
+            eprintln!(
+                "t {:.2} tilt {:.3} | loop θ0 {:.4} θ2 {:.4} | true foot pitch {foot_pitch:.4} cylinder roll \
+                 {cylinder_roll:.4} | COP {:.3} desired {:.3} | ankle pitch τ {:.1} {:.1} | N {:.0}",
+                info[key("time")],
+                info[key("tilt")],
+                e.config.theta0,
+                e.config.theta2,
+                e.cop.x,
+                c.desired_cop(0).x,
+                a[ap[0]] * g.effort[ap[0]],
+                a[ap[1]] * g.effort[ap[1]],
+                info[key("normal_force")],
+            );
+        }
+        if out.terminated || out.truncated {
+            let t = (step + 1) as f64 * dt;
+            return (!out.terminated && info[key("diverged")] == 0.0, t);
+        }
+    }
+    (true, seconds)
+}
+
+fn check(feet: Feet, control: Control, push: f64) {
+    let (survived, t) = run(feet, control, push, 3.0, 1);
+    eprintln!("{feet:?} {control:?} {push} N: survived {survived}, {t:.2} s");
+    assert!(
+        survived,
+        "{feet:?} {control:?} {push} N: fell after {t:.2} s"
+    );
+}
+
+#[test]
+#[ignore = "FullBodyBalance does not yet hold the robot on the rapier cylinder (module doc)"]
+fn flat_feet_recover_from_a_20_newton_push() {
+    check(Feet::Flat, Control::Torque, 20.0);
+}
+
+#[test]
+#[ignore = "FullBodyBalance does not yet hold the robot on the rapier cylinder (module doc)"]
+fn geta_feet_recover_from_a_40_newton_push() {
+    check(Feet::Geta, Control::Torque, 40.0);
+}
+
+#[test]
+fn geta_feet_stand_under_position_control() {
+    check(Feet::Geta, Control::Position, 0.0);
+}
