@@ -2,14 +2,19 @@
 //! the independent reference. It must hold the robot on the free cylinder and recover from the
 //! dissertation's hip pushes (20 N flat, 40 N geta, 100 ms).
 //!
-//! The torque-controlled cases are ignored while they fail (the 100-seed figures are evals/eval_full_body_push.py's). Run with
+//! The torque-controlled cases are ignored while they fail (the 100-seed figures are
+//! evals/eval_full_body_push.py's). Run with
 //! `GETA_DEBUG=1 cargo test -p baselines --test full_body_closed_loop -- --ignored --nocapture` for a
-//! trace every 20 ms: the loop's measured configuration beside the true foot pitch and cylinder roll.
-//! What it shows today: with geta feet the feet tip forward on the cylinder (true foot pitch 0.09 rad
-//! after 40 ms while the cylinder has turned 0.001 rad) under ankle torques that rise from the static
-//! 18 N·m to 30-47 N·m per foot; the geta model takes the feet to be rigid on the cylinder (θ0 = foot
-//! inclination), reads the tipping as cylinder roll, and its LQR answers with a desired COP further
-//! forward. The foot contact normal force chatters between ~100 and ~900 N at 2 ms.
+//! trace every 20 ms: the loop's measured configuration beside rapier's true foot pitch, cylinder
+//! roll and the gaps between the left foot's tooth edges and the cylinder surface.
+//! What it shows today (geta, torque): the front tooth sinks into the cylinder, 4 mm after 20 ms and
+//! 19 mm after 0.15 s, while the back tooth stays within 1-2 mm of the surface, so the foot pitches
+//! 0.1 rad forward on the cylinder though the F/T COP stays between the teeth (0.03-0.09 m ahead of
+//! their midpoint) and the ankle torque is 18 N·m (static) to ~38 N·m per foot. The geta model takes
+//! the feet to be rigid on the cylinder (θ0 = foot inclination), reads the tipping as cylinder roll,
+//! and its LQR answers with a desired COP further forward. Under position control the front tooth
+//! sits 3-5 mm deep at ~0 ankle torque. The foot contact normal force chatters between ~100 and
+//! ~900 N at 2 ms. So the first suspect is the world's tooth-cylinder contact, not the controller.
 
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::env::{ConfigValue, Env};
@@ -72,6 +77,25 @@ fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (boo
             let p = 72;
             let cylinder_roll = 2.0 * obs[p + 10].atan2(obs[p + 12]);
             let ap = g.ankle_pitch;
+            {
+                let pose = env.humanoid().link_pose(env.world(), g.foot_links[0]);
+                let c = [obs[p + 6], obs[p + 8]];
+                let r = pose.rotation;
+                let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    r.w, r.x, r.y, r.z,
+                ));
+                let t = pose.translation;
+                let gap = |x: f64| {
+                    let w = q * nalgebra::Vector3::new(x, 0.0, -0.105)
+                        + nalgebra::Vector3::new(t.x, t.y, t.z);
+                    ((w.x - c[0]).powi(2) + (w.z - c[1]).powi(2)).sqrt() - 0.254
+                };
+                eprintln!(
+                    "   left tooth gaps (mm): back {:.2} front {:.2}",
+                    1e3 * gap(-0.03),
+                    1e3 * gap(0.16)
+                );
+            }
             eprintln!(
                 "t {:.2} tilt {:.3} | loop θ0 {:.4} θ2 {:.4} | true foot pitch {foot_pitch:.4} cylinder roll \
                  {cylinder_roll:.4} | COP {:.3} desired {:.3} | ankle pitch τ {:.1} {:.1} | N {:.0}",
