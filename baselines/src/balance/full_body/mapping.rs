@@ -354,18 +354,34 @@ impl TorqueMapping {
                     .sum::<f64>();
             }
         }
-        for j in 0..nj {
-            self.h[(j, j)] += w.w_tau[j];
-        }
-        for k in 0..WRENCH_UNKNOWNS {
-            self.h[(nj + k, nj + k)] += w.w_f[k];
-        }
-
-        if !dense::cholesky_in_place(&mut self.h) {
-            return Err(ControlError::InvalidValue {
-                name: "weights",
-                reason: "the mapping's Hessian H is not positive definite".into(),
-            });
+        // The regularisers W_τ, W_f are tiny next to the contact rows' Gram entries (light feet:
+        // ~1e8), so in some configurations H is singular to rounding. Then a ridge relative to H's
+        // largest diagonal (1e-12, growing ×1e3) is added and H rebuilt, at most three times.
+        let mut ridge = 0.0;
+        for attempt in 0..4 {
+            if attempt > 0 {
+                dense::gram(&self.stacked, &mut self.h);
+            }
+            for j in 0..nj {
+                self.h[(j, j)] += w.w_tau[j];
+            }
+            for k in 0..WRENCH_UNKNOWNS {
+                self.h[(nj + k, nj + k)] += w.w_f[k];
+            }
+            let largest = (0..ny).map(|i| self.h[(i, i)]).fold(0.0, f64::max);
+            for i in 0..ny {
+                self.h[(i, i)] += ridge * largest;
+            }
+            if dense::cholesky_in_place(&mut self.h) {
+                break;
+            }
+            if attempt == 3 {
+                return Err(ControlError::InvalidValue {
+                    name: "weights",
+                    reason: "the mapping's Hessian H is not positive definite".into(),
+                });
+            }
+            ridge = if ridge == 0.0 { 1e-12 } else { ridge * 1e3 };
         }
         self.y.copy_from(&self.g);
         self.y.neg_mut();
