@@ -2,7 +2,8 @@
 //! the independent reference. It must hold the robot on the free cylinder and recover from the
 //! dissertation's hip pushes (20 N flat, 40 N geta, 100 ms).
 //!
-//! The torque-controlled cases are ignored while they fail (the 100-seed figures are
+//! The position-mapping PID (2.30) holds geta feet through the push from the sensors alone. The
+//! torque-controlled cases are ignored while they fail (the 100-seed figures are
 //! evals/eval_full_body_push.py's). Run with
 //! `GETA_DEBUG=1 cargo test -p baselines --test full_body_closed_loop -- --ignored --nocapture` for a
 //! trace every 20 ms: the loop's measured configuration beside rapier's true foot pitch, cylinder
@@ -22,7 +23,14 @@ use env_core::envs::CylinderBalance;
 use env_core::model::humanoid::Feet;
 
 /// Runs one seeded episode of `seconds` with a push at 1 s; returns (survived, seconds run).
-fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (bool, f64) {
+fn run(
+    feet: Feet,
+    control: Control,
+    observe: ObserveMode,
+    push: f64,
+    seconds: f64,
+    seed: u64,
+) -> (bool, f64) {
     let (feet_name, control_name) = (
         if feet == Feet::Flat { "flat" } else { "geta" },
         if control == Control::Torque {
@@ -34,7 +42,17 @@ fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (boo
     let kwargs: Vec<(String, ConfigValue)> = vec![
         ("feet".into(), ConfigValue::Str(feet_name.into())),
         ("control".into(), ConfigValue::Str(control_name.into())),
-        ("observe".into(), ConfigValue::Str("privileged".into())),
+        (
+            "observe".into(),
+            ConfigValue::Str(
+                if observe == ObserveMode::Sensors {
+                    "sensors"
+                } else {
+                    "privileged"
+                }
+                .into(),
+            ),
+        ),
         ("push_force".into(), ConfigValue::Float(push)),
         ("push_time".into(), ConfigValue::Float(1.0)),
     ];
@@ -44,7 +62,7 @@ fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (boo
         0.254,
         157.0,
         control,
-        ObserveMode::Privileged,
+        observe,
         1,
         FullBodyConfig::default(),
     )
@@ -65,7 +83,7 @@ fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (boo
         c.act(&obs, &[step == 0], &mut a).unwrap();
         let out = env.step(&a).unwrap();
         env.info(&mut info);
-        if debug && step % 10 == 0 {
+        if debug && observe == ObserveMode::Privileged && step % 10 == 0 {
             let e = c.estimate(0);
             let g = c.geometry();
             let r = env
@@ -118,8 +136,8 @@ fn run(feet: Feet, control: Control, push: f64, seconds: f64, seed: u64) -> (boo
     (true, seconds)
 }
 
-fn check(feet: Feet, control: Control, push: f64) {
-    let (survived, t) = run(feet, control, push, 3.0, 1);
+fn check(feet: Feet, control: Control, observe: ObserveMode, push: f64) {
+    let (survived, t) = run(feet, control, observe, push, 3.0, 1);
     eprintln!("{feet:?} {control:?} {push} N: survived {survived}, {t:.2} s");
     assert!(
         survived,
@@ -130,16 +148,16 @@ fn check(feet: Feet, control: Control, push: f64) {
 #[test]
 #[ignore = "FullBodyBalance does not yet hold the robot on the rapier cylinder (module doc)"]
 fn flat_feet_recover_from_a_20_newton_push() {
-    check(Feet::Flat, Control::Torque, 20.0);
+    check(Feet::Flat, Control::Torque, ObserveMode::Privileged, 20.0);
 }
 
 #[test]
 #[ignore = "FullBodyBalance does not yet hold the robot on the rapier cylinder (module doc)"]
 fn geta_feet_recover_from_a_40_newton_push() {
-    check(Feet::Geta, Control::Torque, 40.0);
+    check(Feet::Geta, Control::Torque, ObserveMode::Privileged, 40.0);
 }
 
 #[test]
-fn geta_feet_stand_under_position_control() {
-    check(Feet::Geta, Control::Position, 0.0);
+fn geta_feet_recover_from_a_40_newton_push_under_position_control() {
+    check(Feet::Geta, Control::Position, ObserveMode::Sensors, 40.0);
 }

@@ -5,9 +5,10 @@ here it closes the loop on the env: it holds the robot on the free cylinder and 
 dissertation's hip pushes (20 N flat, 40 N geta, 100 ms), a batch acts as the single envs do, and bad
 input raises. The 100-seed figures are evals/eval_full_body_push.py's.
 
-The torque-controlled runs are strict xfails: the controller does not yet hold the robot on the rapier
-cylinder (baselines/tests/full_body_closed_loop.rs says what a trace shows); they flip to failures the
-day it does, so the marks must then go.
+The position-mapping PID (2.30) holds geta feet through the push. The torque-controlled runs are strict
+xfails: the controller does not yet hold the robot on the rapier cylinder with torques
+(baselines/tests/full_body_closed_loop.rs says what a trace shows); they flip to failures the day it
+does, so the marks must then go.
 """
 
 import gymnasium as gym
@@ -66,11 +67,10 @@ def test_recovers_from_the_papers_hip_push(feet, force):
     assert tilt.max() < 0.3, tilt
 
 
-def test_position_control_holds_the_robot_with_geta_feet():
-    survived, tilt, _ = run_batch(
-        2, 2.0, feet="geta", control="position", observe="privileged", push_force=0.0
-    )
+def test_position_control_recovers_geta_feet_from_a_40_newton_push():
+    survived, tilt, _ = run_batch(2, 4.0, feet="geta", control="position", push_force=40.0, push_time=1.0)
     assert survived.all(), f"max tilt {tilt}"
+    assert tilt.max() < 0.3, tilt
 
 
 def test_a_batch_acts_as_one_policy_per_env():
@@ -137,6 +137,13 @@ def test_balances_20_s_after_the_push(feet, force):
     assert survived.all(), f"max tilt {tilt}"
     if feet == "geta":
         assert late_speed.max() < 0.01, late_speed
+
+
+@pytest.mark.slow
+def test_position_control_balances_geta_feet_20_s_after_a_40_newton_push():
+    survived, tilt, late_speed = run_batch(2, 20.0, feet="geta", control="position", push_force=40.0)
+    assert survived.all(), f"max tilt {tilt}"
+    assert late_speed.max() < 0.01, late_speed
 
 
 @pytest.mark.slow

@@ -64,7 +64,11 @@ pub struct FullBodyConfig {
     /// the closed-form mapping has no inequalities, so a desired COP past the tooth edge tips the
     /// foot on the cylinder, which the geta model (feet rigid on the cylinder) cannot see.
     pub cop_margin: f64,
-    /// Sagittal and lateral PIDs of the position mapping.
+    /// Sagittal and lateral PIDs of the position mapping. Sagittal: R = 0.64 m/rad is the env's
+    /// static COP shift per radian of both ankle servos (2 · 500 N·m/rad / 637.6 N of weight), and
+    /// K_i = 20 s⁻¹ removes the COP lag that otherwise lets the geta loop drift off in ~3 s
+    /// (measured on CylinderBalance-v0: K_i = 0 fell after 2.8-3.0 s, 10 after 4-6 s, 20 held 20 s
+    /// with a 40 N push on 4 of 4 seeds). Lateral: the print's form with our K_p.
     pub pid_sagittal: PidGains,
     pub pid_lateral: PidGains,
 }
@@ -96,9 +100,9 @@ impl Default for FullBodyConfig {
             cop_margin: 0.8,
             pid_sagittal: PidGains {
                 kp: 0.5,
-                ki: 0.0,
+                ki: 20.0,
                 kd: 0.0,
-                r: 1.0,
+                r: 0.64,
             },
             pid_lateral: PidGains {
                 kp: 0.5,
