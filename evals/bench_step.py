@@ -12,6 +12,11 @@ on the floor, as a policy-free benchmark of the physics.
 Each env runs the same loop (constant action, reset on episode end) through ``gymnasium.make`` with its
 default wrappers.
 
+Baseline controller: ``geta.baselines.FullBodyBalance`` 's compute time per control step on observations
+recorded from the env under its own control (the env's stepping excluded), through ``predict`` (one env:
+the Python wrapper included) and per env of a batch of 16 in one Rust call. The anchor is one
+``Humanoid-v5`` env step measured in the same run; goal: <= 50 us per control step.
+
     python evals/bench_step.py [--steps N]
 """
 
@@ -24,6 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 import geta  # noqa: F401
+from geta.baselines import FullBodyBalance
 
 
 def steps_per_second(env: gym.Env, steps: int, repeats: int = 3) -> float:
@@ -63,10 +69,71 @@ def full_body_rows(steps: int) -> None:
         print(f"| {env_id} | {kwargs} | {1e3 * dt:.0f} | {rate:,.1f} | {rate / anchor:.2f} |")
 
 
+def recorded_observations(env: gym.Env, policy: FullBodyBalance, steps: int) -> np.ndarray:
+    """Observations of ``env`` run by ``policy``, reset (and the policy restarted) on episode end."""
+    rows = []
+    obs, _ = env.reset(seed=0)
+    start = True
+    while len(rows) < steps:
+        rows.append(obs)
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            start = True
+    return np.array(rows, dtype=np.float32)
+
+
+def best_time(f, calls: int, repeats: int = 3) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            f()
+        best = min(best, (time.perf_counter() - t0) / calls)
+    return best
+
+
+def controller_cost(kwargs: dict, steps: int, batch: int) -> tuple[float, float]:
+    """Seconds per control step: one env through ``predict``, and per env of a batch in one call."""
+    env = gym.make("geta/CylinderBalance-v0", **kwargs)
+    obs = recorded_observations(env, FullBodyBalance(env), steps)
+    policy = FullBodyBalance(env)
+    policy.predict(obs[0])
+    rows = iter(np.resize(obs, (steps * 3 + 1, obs.shape[1])))
+    single = best_time(lambda: policy.predict(next(rows)), steps)
+    venv = gym.make_vec("geta/CylinderBalance-v0", batch, vectorization_mode="vector_entry_point", **kwargs)
+    batched = FullBodyBalance(venv)
+    blocks = obs[: (len(obs) // batch) * batch].reshape(-1, batch, obs.shape[1])
+    batched.predict(blocks[0])
+    chunks = iter(np.resize(blocks, (len(blocks) * 3 + 1, batch, obs.shape[1])))
+    return single, best_time(lambda: batched.predict(next(chunks)), len(blocks)) / batch
+
+
+def controller_rows(steps: int) -> None:
+    anchor_id = "Humanoid-v5"
+    anchor = 1.0 / steps_per_second(gym.make(anchor_id, terminate_when_unhealthy=False), steps)
+    batch = 16
+    print(
+        f"| controller | kwargs | predict, 1 env (us/step) | batch of {batch} (us/env) "
+        f"| ratio vs {anchor_id} step |"
+    )
+    print("|---|---|---|---|---|")
+    print(f"| {anchor_id} env step (anchor) | | {1e6 * anchor:.1f} | | 1.00 |")
+    for kwargs in ({"feet": "flat"}, {"feet": "geta"}, {"feet": "geta", "control": "position"}):
+        single, per_env = controller_cost(kwargs, steps, batch)
+        print(
+            f"| FullBodyBalance | {kwargs} | {1e6 * single:.1f} | {1e6 * per_env:.1f} "
+            f"| {single / anchor:.2f} |"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument("--full-body-steps", type=int, default=5_000)
+    parser.add_argument("--controller-steps", type=int, default=2_000)
     args = parser.parse_args()
 
     anchor_id = "InvertedPendulum-v5"
@@ -84,6 +151,8 @@ def main() -> None:
         print(f"| {env_id} | {kwargs} | {rate:,.0f} | {rate / anchor:.2f} |")
     print()
     full_body_rows(args.full_body_steps)
+    print()
+    controller_rows(args.controller_steps)
 
 
 if __name__ == "__main__":
