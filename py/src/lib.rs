@@ -7,6 +7,7 @@ mod baselines_py;
 mod control_py;
 mod convert;
 mod envs_py;
+mod full_body_py;
 mod gait_py;
 mod mocap_py;
 mod model_py;
@@ -26,5 +27,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     baselines_py::register(m)?;
     gait_py::register(m)?;
     tracker_policy_py::register(m)?;
+    full_body_py::register(m)?;
     Ok(())
 }
