@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 __version__: str
 ENV_IDS: list[str]
 MAX_THREADS: int
+EXPORT_ROW: int
 
 class Env:
     """One Rust env; ``geta.envs`` wraps it in gymnasium classes."""
@@ -30,9 +31,16 @@ class Env:
     def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
     def step(self, action: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float32], float, bool, bool]: ...
     def info(self) -> dict[str, float | bool]: ...
+    def render(
+        self, width: int = 480, height: int = 480, camera: str | None = None
+    ) -> npt.NDArray[np.uint8]: ...
+    @property
+    def camera_distance(self) -> float: ...
+    def scene(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The primitives `render` would draw, shape (n, 15), and the camera target, shape (3,)."""
 
 class VectorEnv:
-    """A batch of Rust envs stepped on a thread pool, writing into preallocated arrays."""
+    """A batch of Rust envs stepped on a persistent worker pool, writing into preallocated arrays."""
 
     def __init__(
         self,
@@ -49,6 +57,11 @@ class VectorEnv:
     def num_threads(self) -> int: ...
     @property
     def info_keys(self) -> list[str]: ...
+    @property
+    def max_episode_steps(self) -> int | None: ...
+    @max_episode_steps.setter
+    def max_episode_steps(self, limit: int | None) -> None: ...
+    def elapsed_steps(self) -> npt.NDArray[np.uint64]: ...
     def buffers(
         self,
     ) -> tuple[
@@ -61,7 +74,12 @@ class VectorEnv:
         npt.NDArray[np.float64],
         npt.NDArray[np.bool_],
     ]: ...
-    def reset(self, seed: int | None = None, mask: npt.NDArray[np.bool_] | None = None) -> None: ...
+    def reset(
+        self,
+        seed: int | None = None,
+        mask: npt.NDArray[np.bool_] | None = None,
+        seeds: list[int | None] | None = None,
+    ) -> None: ...
     def step(self, actions: npt.NDArray[np.float64]) -> None: ...
 
 class LqrBalancePolicy:
@@ -259,7 +277,7 @@ class Robot:
     @staticmethod
     def from_urdf_string(text: str) -> Robot: ...
     @staticmethod
-    def humanoid(feet: str = "flat") -> Robot: ...
+    def humanoid(feet: str = "flat", urdf_path: str | PathLike[str] | None = None) -> Robot: ...
     @property
     def nq(self) -> int: ...
     @property
@@ -317,3 +335,86 @@ def contact_forces(
     minimize: str | None = None,
     norm: str = "normal",
 ) -> ContactForces: ...
+
+# Rendering (env-core::render).
+def render_rows(
+    rows: npt.NDArray[np.float64],
+    target: tuple[float, float, float],
+    width: int = 480,
+    height: int = 480,
+    camera: str = "side",
+    distance: float = 4.5,
+) -> npt.NDArray[np.uint8]: ...
+
+# Full-body balance (baselines::balance::full_body).
+class FullBodyBalance:
+    """The full-body balance controller of each env in a CylinderBalance-v0 batch."""
+
+    def __init__(
+        self,
+        feet: str = "flat",
+        cylinder_radius: float = 0.254,
+        cylinder_mass: float = 157.0,
+        control: str = "torque",
+        observe: str = "sensors",
+        num_envs: int = 1,
+        config: dict[str, Any] | None = None,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def models(self) -> dict[str, float]: ...
+    def desired_cop(self, i: int) -> npt.NDArray[np.float64]: ...
+    def act(
+        self, obs: npt.NDArray[np.float32], episode_start: npt.NDArray[np.bool_]
+    ) -> npt.NDArray[np.float32]: ...
+
+# Cyclic gait (baselines::gait).
+class CyclicGaitResult:
+    @property
+    def states(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def starts(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def cost(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def energy(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def swing(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def success(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def seconds(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def iterations(self) -> list[int]: ...
+    @property
+    def gain(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def failed_starts(self) -> int: ...
+    def __len__(self) -> int: ...
+
+def optimize_cyclic_gait(
+    period: float = 0.5,
+    speed: float = 0.2,
+    n_starts: int = 20,
+    seed: int = 0,
+    params: dict[str, float] | None = None,
+    method: str = "sqp",
+    hip_mass: str = "split",
+) -> CyclicGaitResult: ...
+
+class CyclicGaitPolicy:
+    def __init__(
+        self, env_kwargs: dict[str, Any], num_envs: int = 1, k_p: float = 0.2, k_s: float = 0.2
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def planned_state(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def fallbacks(self) -> int: ...
+    def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
