@@ -6,6 +6,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import geta.envs
+from geta._registration import ENVS
 
 SAGITTAL = "geta/SagittalCylinder-v0"
 
@@ -26,7 +27,15 @@ def flat_mass_position(q, r0=0.5, l0=0.8):
     return ankle + (l0 + ell) * n(psi)
 
 
-def project(point, target, azimuth, elevation, distance, size, fovy=np.pi / 4):
+# Each camera preset's (azimuth from the lateral axis towards forward, elevation), as documented.
+PRESETS = {
+    "side": (0.0, np.radians(8.0)),
+    "front": (np.pi / 2, np.radians(8.0)),
+    "three_quarter": (np.pi / 4, np.radians(22.0)),
+}
+
+
+def project(point, target, azimuth, elevation, distance, width, height, fovy=np.pi / 4):
     """Pinhole projection for a camera orbiting `target` in a z-up world, x forward (lateral = −y)."""
     lateral, forward, up = np.array([0.0, -1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
     horizontal = lateral * np.cos(azimuth) + forward * np.sin(azimuth)
@@ -36,41 +45,89 @@ def project(point, target, azimuth, elevation, distance, size, fovy=np.pi / 4):
     right /= np.linalg.norm(right)
     cam_up = np.cross(right, f)
     d = point - eye
-    focal = 0.5 * size / np.tan(0.5 * fovy)
-    return size / 2 + focal * d @ right / (d @ f), size / 2 - focal * d @ cam_up / (d @ f)
+    focal = 0.5 * height / np.tan(0.5 * fovy)
+    return width / 2 + focal * d @ right / (d @ f), height / 2 - focal * d @ cam_up / (d @ f)
 
 
-def test_the_lump_mass_is_drawn_where_its_projection_falls():
-    env = gym.make(SAGITTAL, render_mode="rgb_array", push_force=0.0, reset_noise_scale=0.02)
-    obs, _ = env.reset(seed=3)
-    for _ in range(50):
-        obs, *_ = env.step(np.zeros(2))
-    frame = env.render()
-    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
+def sagittal_mass(obs, info):
     q = obs[:4].astype(np.float64)
-    mass = flat_mass_position(q)
-    target = np.array([0.5 * q[0], 0.0, 0.5 * (0.5 + mass[1])])
-    u, v = project(np.array([mass[0], 0.0, mass[1]]), target, 0.0, np.radians(8.0), 4.5, 480)
-    r, g, b = frame[int(v), int(u)].astype(int)
-    assert b > r + 40 and b > g + 20, (u, v, (r, g, b))  # the body's blue
-    # Off the body, a few sphere radii to the side, the background shows instead.
-    r, g, b = frame[int(v), int(u) + 60].astype(int)
-    assert not (b > r + 40 and b > g + 20)
+    x, z = flat_mass_position(q)
+    return np.array([x, 0.0, z])
 
 
-@pytest.mark.parametrize("env_id,kwargs", [(SAGITTAL, {"feet": "geta"}), ("geta/FrontalBalance-v0", {})])
-@pytest.mark.parametrize("camera", ["side", "front", "three_quarter"])
-def test_frames_are_not_blank_and_repeat_for_the_same_state(env_id, kwargs, camera):
+def frontal_mass(obs, info, l0=0.8):
+    """Spec §3: the pendulum's mass at (y + l0 sin θ, l0 cos θ) in the frontal plane (world y–z)."""
+    y, theta = float(obs[0]), float(obs[1])
+    return np.array([0.0, y + l0 * np.sin(theta), l0 * np.cos(theta)])
+
+
+def full_body_pelvis(obs, info):
+    """The pelvis position of the privileged observation (indices 72-74, world frame)."""
+    return obs[72:75].astype(np.float64)
+
+
+def gait_mass(obs, info, r0=0.5):
+    """The flat-foot model's mass (spec §1) of the support leg's state, shifted along x so that the
+    cylinder's axis sits at r0 × its absolute roll (the model frame restarts at each landing)."""
+    q = obs[:4].astype(np.float64)
+    x, z = flat_mass_position(q)
+    return np.array([x + r0 * (info["cylinder_angle"] - q[0]), 0.0, z])
+
+
+# env id -> (kwargs, the robot's reference point from (obs, info), computed without the renderer).
+PELVIS = {
+    SAGITTAL: ({"feet": "flat", "push_force": 0.0, "reset_noise_scale": 0.02}, sagittal_mass),
+    "geta/FrontalBalance-v0": ({"push_force": 0.0, "reset_noise_scale": 0.02}, frontal_mass),
+    "geta/CylinderBalance-v0": ({"observe": "privileged"}, full_body_pelvis),
+    "geta/CyclicGait-v0": ({}, gait_mass),
+}
+
+
+def is_robot_blue(pixel):
+    """The bodies' blue (0.20, 0.45, 0.85) under any Lambert factor: red stays under a third of blue. The sky
+    (red/blue >= 0.44), ground, feet (grey), cylinder (orange) and push arrow (red) all fail it."""
+    r, _, b = pixel.astype(int)
+    return b >= 24 and r <= 0.33 * b
+
+
+@pytest.mark.parametrize("env_id", list(ENVS))
+@pytest.mark.parametrize("camera", list(PRESETS))
+def test_the_robot_is_drawn_where_its_pelvis_projects(env_id, camera):
+    if env_id not in PELVIS:
+        pytest.skip(f"no independent pelvis reference for {env_id} yet: add one to PELVIS")
+    kwargs, pelvis = PELVIS[env_id]
+    env = gym.make(env_id, render_mode="rgb_array", camera=camera, width=320, height=240, **kwargs)
+    obs, info = env.reset(seed=3)
+    for _ in range(20):
+        obs, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+        assert not (terminated or truncated)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    native = env.unwrapped._env
+    _, target = native.scene()  # the point the camera tracks: a camera parameter, not the body
+    u, v = project(pelvis(obs, info), target, *PRESETS[camera], native.camera_distance, 320, 240)
+    assert 0 <= u < 320 and 0 <= v < 240, (u, v)
+    assert is_robot_blue(frame[int(v), int(u)]), (camera, u, v, frame[int(v), int(u)])
+    # Well off the body, to the side, the background shows instead.
+    far = int(u) + 100 if u < 160 else int(u) - 100
+    assert not is_robot_blue(frame[int(v), far])
+
+
+@pytest.mark.parametrize("env_id", list(ENVS))
+@pytest.mark.parametrize("camera", list(PRESETS))
+def test_frames_are_not_blank_and_repeat_for_the_same_state(env_id, camera):
     frames = []
     for _ in range(2):
-        env = gym.make(env_id, render_mode="rgb_array", camera=camera, width=160, height=120, **kwargs)
+        env = gym.make(env_id, render_mode="rgb_array", camera=camera, width=160, height=120)
         env.reset(seed=1)
         for _ in range(30):
-            env.step(env.action_space.sample() * 0.0)
+            env.step(np.zeros(env.action_space.shape))
         frames.append(env.render())
+        frames.append(env.render())  # rendering twice changes nothing either
     assert frames[0].shape == (120, 160, 3)
     assert frames[0].std() > 10
-    np.testing.assert_array_equal(frames[0], frames[1])
+    for other in frames[1:]:
+        np.testing.assert_array_equal(frames[0], other)
 
 
 def test_rolling_shows_in_the_frame():

@@ -603,18 +603,18 @@ impl Frame<'_> {
             self.basis.right.dot(&n),
             self.basis.up.dot(&n),
         );
+        let xs = &self.xs[tile.x0..tile.x1];
         for j in tile.y0..tile.y1 {
             let rowdn = fn_ + un * self.ys[j];
-            for i in tile.x0..tile.x1 {
-                let t = num / (rowdn + rn * self.xs[i]);
-                let idx = (j - tile.y0) * TILE + (i - tile.x0);
-                if t > NEAR && t.is_finite() {
-                    depth[idx] = t;
-                    ids[idx] = GROUND;
-                } else {
-                    depth[idx] = f64::INFINITY;
-                    ids[idx] = SKY;
-                }
+            let row = (j - tile.y0) * TILE;
+            let depth = &mut depth[row..row + xs.len()];
+            let ids = &mut ids[row..row + xs.len()];
+            // Branch-free over zipped slices, so that the divisions vectorise.
+            for ((d, id), &x) in depth.iter_mut().zip(ids.iter_mut()).zip(xs) {
+                let t = num / (rowdn + rn * x);
+                let ground = t > NEAR && t.is_finite();
+                *d = if ground { t } else { f64::INFINITY };
+                *id = if ground { GROUND } else { SKY };
             }
         }
     }
