@@ -10,15 +10,18 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import geta  # noqa: F401
 from geta import _native
+from geta._registration import ENVS
 
 SAGITTAL = "geta/SagittalCylinder-v0"
-CASES = [
-    (SAGITTAL, {"feet": "flat", "obs_noise": 0.01}),
-    (SAGITTAL, {"feet": "geta"}),
-    ("geta/FrontalBalance-v0", {"push_force": 60.0}),
-]
+# Every registered env id (new envs join by themselves), some in more than one configuration.
+VARIANTS = {
+    SAGITTAL: [{"feet": "flat", "obs_noise": 0.01}, {"feet": "geta"}],
+    "geta/FrontalBalance-v0": [{"push_force": 60.0}],
+    "geta/CylinderBalance-v0": [{"sensor_noise": 1.0}],
+}
+CASES = [(env_id, kwargs) for env_id in ENVS for kwargs in VARIANTS.get(env_id, [{}])]
 # Short episodes so that every run crosses several autoresets.
-LIMIT = 120
+LIMIT = 60
 
 
 def actions_for(space, k):
@@ -26,7 +29,7 @@ def actions_for(space, k):
     return (0.4 * np.sin(0.37 * k + np.arange(n * d).reshape(n, d))).astype(np.float32)
 
 
-def run(env, steps=400, seed=3, infos=None):
+def run(env, steps=200, seed=3, infos=None):
     obs, info = env.reset(seed=seed)
     trace = [(obs.copy(), None, None, None)]
     finals = []
@@ -96,14 +99,14 @@ def test_infos_match_sync_vector_env():
 
 
 @pytest.mark.skipif(_native.MAX_THREADS < 2, reason="needs 2 cores")
+@pytest.mark.parametrize("env_id,kwargs", CASES)
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
-def test_one_and_two_threads_are_bit_identical(mode):
-    kwargs = {"feet": "geta", "obs_noise": 0.02}
+def test_one_and_two_threads_are_bit_identical(env_id, kwargs, mode):
     traces = []
     for threads in (1, 2):
         env = gym.make_vec(
-            SAGITTAL,
-            16,
+            env_id,
+            8,
             vectorization_mode="vector_entry_point",
             num_threads=threads,
             max_episode_steps=LIMIT,
@@ -112,6 +115,8 @@ def test_one_and_two_threads_are_bit_identical(mode):
         )
         assert env.num_threads == threads
         traces.append(run(env)[0])
+        # A reset with the same seed after a rollout starts the same episodes again.
+        np.testing.assert_array_equal(env.reset(seed=3)[0], traces[-1][0][0])
     assert_traces_equal(*traces)
 
 
@@ -146,6 +151,7 @@ def test_disabled_mode_resets_with_a_mask():
     env.step(np.zeros((2, 2)))
 
 
+@pytest.mark.parametrize("env_id", list(ENVS))
 @pytest.mark.parametrize(
     "kwargs,error,needle",
     [
@@ -153,33 +159,42 @@ def test_disabled_mode_resets_with_a_mask():
         ({"num_envs": -3}, ValueError, "num_envs"),
         ({"num_envs": 2, "num_threads": 0}, ValueError, "num_threads"),
         ({"num_envs": 2, "num_threads": 10_000}, ValueError, "num_threads"),
+        ({"num_envs": 2, "num_threads": _native.MAX_THREADS + 1}, ValueError, "num_threads"),
         ({"num_envs": 2, "num_threads": 1.5}, TypeError, "num_threads"),
         ({"num_envs": 2, "num_threads": -1}, ValueError, "num_threads"),
         ({"num_envs": 2.0}, TypeError, "num_envs"),
-        ({"num_envs": 2, "feet": "spiky"}, ValueError, "feet"),
+        ({"num_envs": 2, "no_such_kwarg": 1.0}, ValueError, "no_such_kwarg"),
     ],
 )
-def test_bad_sizes_are_clear_errors(kwargs, error, needle):
+def test_bad_sizes_are_clear_errors(env_id, kwargs, error, needle):
+    kwargs = dict(kwargs)
     n = kwargs.pop("num_envs")
     with pytest.raises(error, match=needle):
-        gym.make_vec(SAGITTAL, n, vectorization_mode="vector_entry_point", **kwargs)
+        gym.make_vec(env_id, n, vectorization_mode="vector_entry_point", **kwargs)
 
 
-def test_bad_action_batches_leave_the_batch_untouched():
-    env = gym.make_vec(SAGITTAL, 3, vectorization_mode="vector_entry_point")
+def test_a_bad_kwarg_value_names_the_kwarg():
+    with pytest.raises(ValueError, match="feet"):
+        gym.make_vec(SAGITTAL, 2, vectorization_mode="vector_entry_point", feet="spiky")
+
+
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_bad_action_batches_leave_the_batch_untouched(env_id):
+    env = gym.make_vec(env_id, 3, vectorization_mode="vector_entry_point")
+    d = env.single_action_space.shape[0]
     with pytest.raises(ValueError, match="reset"):
-        env.step(np.zeros((3, 2)))
-    obs, _ = env.reset(seed=0)
-    for bad in (np.zeros((2, 2)), np.zeros((3, 3)), np.zeros(6)):
+        env.step(np.zeros((3, d)))
+    env.reset(seed=0)
+    for bad in (np.zeros((2, d)), np.zeros((3, d + 1)), np.zeros(3 * d), np.zeros((4, d))):
         with pytest.raises(ValueError, match="shape"):
             env.step(bad)
-    nan = np.zeros((3, 2))
-    nan[2, 1] = np.nan
-    with pytest.raises(ValueError, match=r"actions\[2, 1\]"):
+    nan = np.zeros((3, d))
+    nan[2, d - 1] = np.nan
+    with pytest.raises(ValueError, match=rf"actions\[2, {d - 1}\]"):
         env.step(nan)
-    ref = gym.make_vec(SAGITTAL, 3, vectorization_mode="vector_entry_point")
+    ref = gym.make_vec(env_id, 3, vectorization_mode="vector_entry_point")
     ref.reset(seed=0)
-    np.testing.assert_array_equal(env.step(np.zeros((3, 2)))[0], ref.step(np.zeros((3, 2)))[0])
+    np.testing.assert_array_equal(env.step(np.zeros((3, d)))[0], ref.step(np.zeros((3, d)))[0])
 
 
 def test_vector_env_pickles_by_recreating_from_its_spec():
