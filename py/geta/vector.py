@@ -64,7 +64,8 @@ class GetaVectorEnv(VectorEnv):
             (reset ended envs with ``reset(options={"reset_mask": mask})``).
         max_episode_steps: time limit per episode (truncation), from the registry by default.
         copy: return copies of the output arrays (default, as gymnasium). With ``copy=False`` each call
-            returns the same arrays, overwritten by the next step: zero-copy, but keep copies yourself.
+            returns the same arrays (the info arrays are views of one buffer too), overwritten by the next
+            step: zero-copy, but keep copies yourself.
         **kwargs: the env's kwargs (see its documentation).
 
     Seeding: ``reset(seed=s)`` seeds env ``i`` with ``s + i``; ``reset(seed=[s0, s1, ...])`` seeds each env
@@ -125,7 +126,11 @@ class GetaVectorEnv(VectorEnv):
             self._has_final,
         ) = self._native.buffers()
         self._info_keys = self._native.info_keys
+        self._mask_keys = [f"_{key}" for key in self._info_keys]
         self._ones = np.ones(self.num_envs, dtype=bool)
+        self._all_reported = np.ones(self.num_envs, dtype=bool)
+        self._all_reported.flags.writeable = False  # one mask shared by every key of every step
+        self._info_views = list(self._info.T)  # each key's column of the info buffer, for copy=False
         self._seeded = False
 
     @property
@@ -236,15 +241,23 @@ class GetaVectorEnv(VectorEnv):
 
     def _infos(self, table: np.ndarray, mask: np.ndarray) -> dict[str, Any]:
         """gymnasium's batched infos: one array per key, and its `_key` mask of the envs that report it
-        (the others hold zeros, as gymnasium's vector envs fill them)."""
-        columns = table.T.copy()  # one copy for every key: each key's array is a row of it
-        if not mask.all():
+        (the others hold zeros, as gymnasium's vector envs fill them). Each key's array is a row of the
+        transposed table: one copy for all keys, none with ``copy=False`` (views of the buffer)."""
+        every = mask is self._ones
+        if every and not self._copy and table is self._info:
+            columns = self._info_views
+        else:
+            columns = table.T.copy()
+        if every:
+            reported = self._all_reported
+        else:
             columns[:, ~mask] = 0.0
-        reported = mask.copy()
-        reported.flags.writeable = False  # shared by every key
-        infos: dict[str, Any] = {}
-        for key, column in zip(self._info_keys, columns, strict=True):
-            infos[key], infos[f"_{key}"] = (column != 0.0 if key == "diverged" else column), reported
+            reported = mask.copy()
+            reported.flags.writeable = False  # shared by every key
+        infos = dict.fromkeys(self._mask_keys, reported)
+        infos.update(zip(self._info_keys, columns, strict=True))
+        if "diverged" in infos:
+            infos["diverged"] = infos["diverged"] != 0.0
         return infos
 
     def __repr__(self) -> str:

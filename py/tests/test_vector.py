@@ -125,8 +125,14 @@ def test_metadata_spaces_and_zero_copy():
     assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert env.observation_space.shape == (4, 8) and env.action_space.shape == (4, 2)
     obs1, _ = env.reset(seed=0)
-    obs2, *_ = env.step(np.zeros((4, 2)))
+    obs2, *_, info2 = env.step(np.zeros((4, 2)))
     assert obs1 is obs2 and obs2.dtype == np.float32  # the same buffer, overwritten in place
+    # The info arrays are views of the info buffer, equal to what a copying batch returns.
+    ref = gym.make_vec(SAGITTAL, 4, vectorization_mode="vector_entry_point")
+    ref.reset(seed=0)
+    assert data_equivalence(info2, ref.step(np.zeros((4, 2)))[4], exact=True)
+    _, *_, info3 = env.step(np.zeros((4, 2)))
+    assert np.shares_memory(info2["time"], info3["time"])
 
 
 def test_disabled_mode_resets_with_a_mask():
