@@ -5,9 +5,14 @@
 //! on-CPU from Linux's schedstat, which a loaded shared machine does not inflate) and its ratio to
 //! the anchor. Scenes: the planar model (4 primitives), and a humanoid-sized one: a striped
 //! cylinder, a figure of 14 capsule limbs and 2 box feet, and a translucent ghost of the same
-//! figure (33 primitives) over the checkered floor.
+//! figure (33 primitives) over the checkered floor. Then the envs' own scenes, drawn by
+//! `env_core::envs::render` from each env's default camera after 100 zero-action steps: the
+//! full-body humanoid of `CylinderBalance-v0` (its rapier collision primitives) is the frame the
+//! 5 ms goal is about.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use env_core::env::Env;
+use env_core::envs::{make, render, ENV_IDS};
 use env_core::render::{Camera, Material, Renderer, Scene, WorldFrame};
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use std::f64::consts::FRAC_PI_2;
@@ -130,6 +135,28 @@ fn time_per_call(budget: Duration, mut f: impl FnMut()) -> (Duration, Option<Dur
     (wall, cpu)
 }
 
+/// Every env env-core can build on its own, after 100 zero-action steps from seed 0 (or until its
+/// episode ends). `CyclicGait-v0` needs the baselines crate's gait designer and is left out here.
+fn env_scenes() -> Vec<(&'static str, Box<dyn Env>)> {
+    let mut envs = Vec::new();
+    for id in ENV_IDS {
+        let Ok(mut env) = make(id, &[]) else {
+            println!("{id}: not built on its own (needs a registered designer), skipped");
+            continue;
+        };
+        env.reset(Some(0)).unwrap();
+        let zero = vec![0.0; env.spec().action_dim];
+        for _ in 0..100 {
+            let out = env.step(&zero).unwrap();
+            if out.terminated || out.truncated {
+                break;
+            }
+        }
+        envs.push((id, env));
+    }
+    envs
+}
+
 fn cpu_note(cpu: Option<Duration>) -> String {
     cpu.map(|c| format!(" ({:.3} ms on-CPU)", c.as_secs_f64() * 1e3))
         .unwrap_or_default()
@@ -164,6 +191,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(renderer.render(&humanoid, &three_quarter).unwrap()[0]))
     });
     renderer.set_parallel(false);
+    let envs = env_scenes();
+    let mut scene = Scene::new(Vector3::z());
+    for (id, env) in &envs {
+        g.bench_function(format!("env_{}", id.trim_start_matches("geta/")), |b| {
+            b.iter(|| black_box(render(env.as_ref(), &mut renderer, &mut scene, None).unwrap()[0]))
+        });
+    }
     g.finish();
 
     // The summary: the same measurements interleaved, as ratios to the anchor of this run.
@@ -207,6 +241,22 @@ fn bench(c: &mut Criterion) {
         let cpu = if parallel { None } else { cpu };
         println!(
             "{name}: {:.3} ms/frame{}, {ratio:.1}x the anchor ({of})",
+            t.as_secs_f64() * 1e3,
+            cpu_note(cpu),
+        );
+    }
+    renderer.set_parallel(false);
+    for (id, env) in &envs {
+        let (t, cpu) = time_per_call(budget, || {
+            black_box(render(env.as_ref(), &mut renderer, &mut scene, None).unwrap()[0]);
+        });
+        let (ratio, of) = match (cpu, anchor_cpu) {
+            (Some(c), Some(a)) => (c.as_secs_f64() / a.as_secs_f64(), "on-CPU"),
+            _ => (t.as_secs_f64() / anchor.as_secs_f64(), "wall-clock"),
+        };
+        println!(
+            "{id} ({} primitives, default camera): {:.3} ms/frame{}, {ratio:.1}x the anchor ({of})",
+            scene.primitives.len(),
             t.as_secs_f64() * 1e3,
             cpu_note(cpu),
         );

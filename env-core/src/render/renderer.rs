@@ -92,8 +92,11 @@ struct Frame<'a> {
     xs: &'a [f64],
     ys: &'a [f64],
     ground: Option<Ground>,
-    /// The checker's grid directions in the ground plane.
+    /// The checker's grid directions in the ground plane, and the eye's coordinates along them
+    /// (relative to the ground's point): a ground hit at depth t along d is at
+    /// `eye_uv + t (d·e1, d·e2)`, and d·e is affine in the pixel offsets.
     ground_axes: (V, V),
+    eye_uv: (f64, f64),
     /// 1 / checker tile side, 1 / (fog end − fog start).
     inv_tile: f64,
     inv_fog_span: f64,
@@ -259,6 +262,10 @@ impl Renderer {
         self.shadow_bins
             .build(&self.grid, self.shadows.iter().map(|s| &s.footprint));
 
+        let ground_axes = scene
+            .ground
+            .map(|g| plane_axes(&g.normal))
+            .unwrap_or((V::x(), V::y()));
         let frame = Frame {
             width: w,
             grid: &self.grid,
@@ -267,10 +274,11 @@ impl Renderer {
             xs: &self.xs,
             ys: &self.ys,
             ground: scene.ground,
-            ground_axes: scene
-                .ground
-                .map(|g| plane_axes(&g.normal))
-                .unwrap_or((V::x(), V::y())),
+            ground_axes,
+            eye_uv: scene.ground.map_or((0.0, 0.0), |g| {
+                let rel = camera.eye - g.point;
+                (rel.dot(&ground_axes.0), rel.dot(&ground_axes.1))
+            }),
             inv_tile: scene.ground.map_or(1.0, |g| 1.0 / g.tile),
             inv_fog_span: scene.ground.map_or(1.0, |g| 1.0 / (g.fog[1] - g.fog[0])),
             ground_colors: scene
@@ -531,35 +539,56 @@ impl Frame<'_> {
         }
         let w = self.width;
         let row0 = tile.y0 - tile.y0 % TILE;
+        let b = &self.basis;
+        let (e1, e2) = &self.ground_axes;
+        let up = self.lighting.up.into_inner();
+        // Along a row, d = rowd + x·right: every dot product with d is affine in x, so sky and
+        // ground pixels (most of a frame) need a few multiply-adds instead of vector algebra.
+        let (right_up, right_e1, right_e2) = (b.right.dot(&up), b.right.dot(e1), b.right.dot(e2));
         for j in tile.y0..tile.y1 {
-            for i in tile.x0..tile.x1 {
-                let local = (j - tile.y0) * TILE + (i - tile.x0);
+            let y = self.ys[j];
+            let rowd = b.forward + b.up * y;
+            let (row_up, row_e1, row_e2) = (rowd.dot(&up), rowd.dot(e1), rowd.dot(e2));
+            let local_row = (j - tile.y0) * TILE;
+            let out = (j - row0) * w + tile.x0..(j - row0) * w + tile.x1;
+            let (out_ids, out_rgb) = (&mut ids[out.clone()], &mut rgb[out.start * 3..out.end * 3]);
+            for (k, (out_id, px)) in out_ids
+                .iter_mut()
+                .zip(out_rgb.chunks_exact_mut(3))
+                .enumerate()
+            {
+                let (i, local) = (tile.x0 + k, local_row + k);
                 let id = buf.ids[local];
-                let light = if shadows.is_empty() {
-                    1.0
-                } else {
-                    buf.light[local]
+                let x = self.xs[i];
+                let dd = 1.0 + x * x + y * y;
+                let t = buf.depth[local];
+                let mut c = match id {
+                    SKY => self.sky(row_up + right_up * x, dd),
+                    GROUND => {
+                        let light = if shadows.is_empty() {
+                            1.0
+                        } else {
+                            buf.light[local]
+                        };
+                        self.ground_color(
+                            t,
+                            row_e1 + right_e1 * x,
+                            row_e2 + right_e2 * x,
+                            dd,
+                            light,
+                        )
+                    }
+                    k => self.surface(&self.opaque[k as usize], t, &(rowd + b.right * x)),
                 };
-                let (d, dd) = self.ray(i, j);
-                let mut c = self.shade(id, self.opaque, buf.depth[local], &d, dd, light);
                 if !ghosts.is_empty() && buf.ghost_ids[local] != SKY {
                     let g = &self.translucent[buf.ghost_ids[local] as usize];
-                    let gc = self.shade(
-                        buf.ghost_ids[local],
-                        self.translucent,
-                        buf.ghost_depth[local],
-                        &d,
-                        dd,
-                        1.0,
-                    );
+                    let gc = self.surface(g, buf.ghost_depth[local], &(rowd + b.right * x));
                     let a = g.material.alpha;
                     for ch in 0..3 {
                         c[ch] = a * gc[ch] + (1.0 - a) * c[ch];
                     }
                 }
-                let idx = (j - row0) * w + i;
-                ids[idx] = id;
-                let px = &mut rgb[idx * 3..idx * 3 + 3];
+                *out_id = id;
                 for ch in 0..3 {
                     px[ch] = to_u8(c[ch]);
                 }
@@ -673,52 +702,50 @@ impl Frame<'_> {
         }
     }
 
-    /// The color of what pixel ray `d` meets at depth `t` (`id` into `prims`, or sky/ground).
-    /// `ground_light` scales the ground's color (its contact shadows).
+    /// The sky gradient for a ray with `d·up = d_up` and `|d|² = dd`.
     #[inline(always)]
-    fn shade(&self, id: u32, prims: &[Prepared], t: f64, d: &V, dd: f64, ground_light: f64) -> Rgb {
+    fn sky(&self, d_up: f64, dd: f64) -> Rgb {
         let l = &self.lighting;
-        match id {
-            SKY => {
-                let s = (d.dot(&l.up) / dd.sqrt()).clamp(0.0, 1.0).sqrt();
-                mix(l.sky_horizon, l.sky_zenith, s)
-            }
-            GROUND => {
-                let g = self
-                    .ground
-                    .as_ref()
-                    .expect("ground ids only come with a ground");
-                let p = self.eye + d * t;
-                let rel = p - g.point;
-                let (e1, e2) = &self.ground_axes;
-                // Multiplying by the inverses saves three divisions per ground pixel.
-                let u = floor_i64(rel.dot(e1) * self.inv_tile);
-                let v = floor_i64(rel.dot(e2) * self.inv_tile);
-                let base = self.ground_colors[((u + v) & 1) as usize];
-                let c = base.map(|x| x * ground_light);
-                let dist2 = t * t * dd;
-                if dist2 <= g.fog[0] * g.fog[0] {
-                    return c;
-                }
-                let fog = ((dist2.sqrt() - g.fog[0]) * self.inv_fog_span).clamp(0.0, 1.0);
-                mix(c, l.sky_horizon, fog)
-            }
-            k => {
-                let prim = &prims[k as usize];
-                let p = d * t;
-                let (mut n, tex) = match &prim.geom {
-                    Geom::Sphere(g) => (g.normal(&p), 1.0),
-                    Geom::Capsule(g) => (g.normal(&p), 1.0),
-                    Geom::Cuboid(g) => (g.normal(&p), 1.0),
-                    Geom::Cylinder(g) => (g.normal(&p), g.texture(&p, STRIPE_DARK)),
-                    Geom::Cone(g) => (g.normal(&p), 1.0),
-                };
-                if n.dot(d) > 0.0 {
-                    n = -n;
-                }
-                lit(prim.material.rgb, tex, &n, l)
-            }
+        let s = (d_up / dd.sqrt()).clamp(0.0, 1.0).sqrt();
+        mix(l.sky_horizon, l.sky_zenith, s)
+    }
+
+    /// The fogged checker where a ray with `d·e1 = d1`, `d·e2 = d2` and `|d|² = dd` meets the
+    /// ground at depth `t`; `light` scales the color (its contact shadows).
+    #[inline(always)]
+    fn ground_color(&self, t: f64, d1: f64, d2: f64, dd: f64, light: f64) -> Rgb {
+        let g = self
+            .ground
+            .as_ref()
+            .expect("ground ids only come with a ground");
+        // Multiplying by the inverses saves divisions per ground pixel.
+        let u = floor_i64((self.eye_uv.0 + t * d1) * self.inv_tile);
+        let v = floor_i64((self.eye_uv.1 + t * d2) * self.inv_tile);
+        let base = self.ground_colors[((u + v) & 1) as usize];
+        let c = base.map(|x| x * light);
+        let dist2 = t * t * dd;
+        if dist2 <= g.fog[0] * g.fog[0] {
+            return c;
         }
+        let fog = ((dist2.sqrt() - g.fog[0]) * self.inv_fog_span).clamp(0.0, 1.0);
+        mix(c, self.lighting.sky_horizon, fog)
+    }
+
+    /// The lit color of primitive `prim` where pixel ray `d` meets it at depth `t`.
+    #[inline(always)]
+    fn surface(&self, prim: &Prepared, t: f64, d: &V) -> Rgb {
+        let p = d * t;
+        let (mut n, tex) = match &prim.geom {
+            Geom::Sphere(g) => (g.normal(&p), 1.0),
+            Geom::Capsule(g) => (g.normal(&p), 1.0),
+            Geom::Cuboid(g) => (g.normal(&p), 1.0),
+            Geom::Cylinder(g) => (g.normal(&p), g.texture(&p, STRIPE_DARK)),
+            Geom::Cone(g) => (g.normal(&p), 1.0),
+        };
+        if n.dot(d) > 0.0 {
+            n = -n;
+        }
+        lit(prim.material.rgb, tex, &n, &self.lighting)
     }
 }
 
