@@ -72,8 +72,13 @@ def rate(env, seconds: float) -> float:
     return steps * env.num_envs / elapsed
 
 
-def geta_cases() -> list[tuple[str, dict]]:
-    return [(env_id, kw) for env_id in _native.ENV_IDS for kw in VARIANTS.get(env_id, [{}])]
+def geta_cases(notes: list[str]) -> list[tuple[str, dict]]:
+    """Every env id of the Rust registry that gymnasium knows (the Python registration), variants too."""
+    missing = [env_id for env_id in _native.ENV_IDS if env_id not in gym.registry]
+    if missing:
+        notes.append(f"not registered with gymnasium, so not measured: {', '.join(missing)}")
+    ids = [env_id for env_id in _native.ENV_IDS if env_id in gym.registry]
+    return [(env_id, kw) for env_id in ids for kw in VARIANTS.get(env_id, [{}])]
 
 
 def envpool_python() -> tuple[Path | None, str]:
@@ -132,7 +137,7 @@ def main() -> None:
             f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.0f} | {vs} | {scale} |", flush=True
         )
 
-    for env_id, kwargs in geta_cases():
+    for env_id, kwargs in geta_cases(notes):
         name = env_id + "".join(f" {k}={v}" for k, v in kwargs.items())
         dt = gym.make(env_id, **kwargs).unwrapped.dt
         for n in sizes:
