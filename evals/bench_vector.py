@@ -8,7 +8,9 @@ MuJoCo's Humanoid-v5 under SyncVectorEnv and EnvPool's Humanoid-v4 (C++ threads;
 ``.venv-envpool`` (EnvPool pins older numpy; ``make envpool-venv`` or this script creates it, and the
 rows are skipped with the reason when it will not install). Every batch steps zero actions with
 autoreset on. Ratios are against SyncVectorEnv of the same env and num_envs, and 2-thread over 1-thread
-rates, all measured in this run.
+rates, all measured in this run. "CPU / wall" is the CPU time the measuring process's threads got per wall
+second: about the thread count on an idle machine, less on a loaded one, where the 2-thread rows cannot
+scale.
 
     python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool]
 """
@@ -49,27 +51,30 @@ actions = np.zeros((n, *env.action_space.shape[-1:]))
 env.reset()
 for _ in range(3):
     env.step(actions)
-steps, t0 = 0, time.perf_counter()
+steps, t0, c0 = 0, time.perf_counter(), time.process_time()
 while (elapsed := time.perf_counter() - t0) < seconds:
     for _ in range(10):
         env.step(actions)
     steps += 10
-print(json.dumps({"rate": steps * n / elapsed, "version": envpool.__version__}))
+cpu = (time.process_time() - c0) / elapsed
+print(json.dumps({"rate": steps * n / elapsed, "cpu": cpu, "version": envpool.__version__}))
 """
 
 
-def rate(env, seconds: float) -> float:
-    """Env steps per second of a vector env under zero actions (autoreset on)."""
+def rate(env, seconds: float) -> tuple[float, float]:
+    """Env steps per second of a vector env under zero actions (autoreset on), and the CPU seconds this
+    process's threads got per wall second meanwhile (up to the thread count on an idle machine; a loaded
+    one gives less, which is what limits the 2-thread rows there)."""
     actions = np.zeros(env.action_space.shape, dtype=np.float32)
     env.reset(seed=0)
     for _ in range(3):
         env.step(actions)
-    steps, t0 = 0, time.perf_counter()
+    steps, t0, c0 = 0, time.perf_counter(), time.process_time()
     while (elapsed := time.perf_counter() - t0) < seconds:
         for _ in range(10):
             env.step(actions)
         steps += 10
-    return steps * env.num_envs / elapsed
+    return steps * env.num_envs / elapsed, (time.process_time() - c0) / elapsed
 
 
 def geta_cases(notes: list[str]) -> list[tuple[str, dict]]:
@@ -114,7 +119,7 @@ def envpool_rate(python: Path, n: int, threads: int, seconds: float) -> tuple[fl
     if run.returncode != 0:
         return None, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed"
     out = json.loads(run.stdout.strip().splitlines()[-1])
-    return out["rate"], out["version"]
+    return (out["rate"], out["cpu"]), out["version"]
 
 
 def main() -> None:
@@ -127,14 +132,18 @@ def main() -> None:
     threads = [t for t in (1, 2) if t <= _native.MAX_THREADS]
     notes = []
 
-    print("| env | num_envs | vectorizer | threads | steps/s | sim s / wall s | vs Sync | 2t / 1t |")
-    print("|---|---|---|---|---|---|---|---|")
+    columns = ["env", "num_envs", "vectorizer", "threads", "steps/s", "sim s / wall s", "vs Sync"]
+    print("| " + " | ".join([*columns, "2t / 1t", "CPU / wall"]) + " |")
+    print("|---|---|---|---|---|---|---|---|---|")
 
-    def row(name, n, vectorizer, t, r, dt, sync=None, one=None):
+    def row(name, n, vectorizer, t, measured, dt, sync=None, one=None):
+        r, cpu = measured if isinstance(measured, tuple) else (measured, None)
         vs = f"{r / sync:.1f}x" if sync else ""
         scale = f"{r / one:.2f}" if one else ""
+        load = f"{cpu:.2f}" if cpu is not None else ""
         print(
-            f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.0f} | {vs} | {scale} |", flush=True
+            f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.0f} | {vs} | {scale} | {load} |",
+            flush=True,
         )
 
     for env_id, kwargs in geta_cases(notes):
@@ -145,16 +154,17 @@ def main() -> None:
             row(name, n, "gymnasium SyncVectorEnv", 1, sync, dt)
             if n <= MAX_ASYNC:
                 async_env = AsyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n)
-                row(name, n, "gymnasium AsyncVectorEnv", n, rate(async_env, args.seconds), dt, sync)
+                # The work runs in child processes: this process's CPU time says nothing.
+                row(name, n, "gymnasium AsyncVectorEnv", n, rate(async_env, args.seconds)[0], dt, sync[0])
                 async_env.close()
             one = None
             for t in threads:
                 env = gym.make_vec(
                     env_id, n, vectorization_mode="vector_entry_point", num_threads=t, copy=False, **kwargs
                 )
-                r = rate(env, args.seconds)
-                one = one or r
-                row(name, n, "geta (Rust)", t, r, dt, sync, one if t > 1 else None)
+                measured = rate(env, args.seconds)
+                one = one or measured[0]
+                row(name, n, "geta (Rust)", t, measured, dt, sync[0], one if t > 1 else None)
                 env.close()
 
     for n in sizes:
@@ -177,7 +187,7 @@ def main() -> None:
                     if r is None:
                         notes.append(f"EnvPool Humanoid-v4 n={n} threads={t} skipped: {version}")
                         continue
-                    one = one or r
+                    one = one or r[0]
                     # Humanoid-v4: 5 MuJoCo steps of 3 ms per env step, as Humanoid-v5.
                     row(
                         f"EnvPool {version} Humanoid-v4",
