@@ -12,7 +12,8 @@ rates, all measured in this run. "CPU / wall" is the CPU time the measuring proc
 second: about the thread count on an idle machine, less on a loaded one, where the 2-thread rows cannot
 scale.
 
-    python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool]
+    python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool] [--only ID,...]
+                                 [--no-references]
 """
 
 from __future__ import annotations
@@ -127,6 +128,8 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=1.0)
     parser.add_argument("--envs", default="1,16,256")
     parser.add_argument("--no-envpool", action="store_true", help="skip the EnvPool rows")
+    parser.add_argument("--only", default=None, help="measure only these comma-separated geta env ids")
+    parser.add_argument("--no-references", action="store_true", help="skip MuJoCo and EnvPool rows")
     args = parser.parse_args()
     sizes = [int(s) for s in args.envs.split(",")]
     threads = [t for t in (1, 2) if t <= _native.MAX_THREADS]
@@ -146,7 +149,10 @@ def main() -> None:
             flush=True,
         )
 
+    only = None if args.only is None else set(args.only.split(","))
     for env_id, kwargs in geta_cases(notes):
+        if only is not None and env_id not in only:
+            continue
         name = env_id + "".join(f" {k}={v}" for k, v in kwargs.items())
         dt = gym.make(env_id, **kwargs).unwrapped.dt
         for n in sizes:
@@ -167,14 +173,14 @@ def main() -> None:
                 row(name, n, "geta (Rust)", t, measured, dt, sync[0], one if t > 1 else None)
                 env.close()
 
-    for n in sizes:
+    for n in sizes if not args.no_references else []:
         humanoid = SyncVectorEnv([partial(gym.make, "Humanoid-v5", terminate_when_unhealthy=False)] * n)
         dt = humanoid.envs[0].unwrapped.dt
         row("MuJoCo Humanoid-v5", n, "gymnasium SyncVectorEnv", 1, rate(humanoid, args.seconds), dt)
         humanoid.close()
 
-    if args.no_envpool:
-        notes.append("EnvPool rows skipped (--no-envpool)")
+    if args.no_envpool or args.no_references:
+        notes.append("EnvPool rows skipped (--no-envpool / --no-references)")
     else:
         python, reason = envpool_python()
         if python is None:
