@@ -147,9 +147,11 @@ def test_bad_render_arguments_are_clear_errors():
         geta.envs.SagittalCylinderEnv(render_mode="depth")
 
 
-def test_check_env_with_rendering():
-    env = gym.make(SAGITTAL, render_mode="rgb_array", width=64, height=64)
-    assert env.metadata["render_fps"] == 500
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_check_env_with_rendering(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", width=64, height=64)
+    # One frame per control step: RecordVideo's videos play in real time.
+    assert env.metadata["render_fps"] * env.unwrapped.dt == pytest.approx(1.0)
     check_env(env.unwrapped)
 
 
