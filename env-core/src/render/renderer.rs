@@ -552,9 +552,12 @@ impl Frame<'_> {
             let local_row = (j - tile.y0) * TILE;
             let out = (j - row0) * w + tile.x0..(j - row0) * w + tile.x1;
             let (out_ids, out_rgb) = (&mut ids[out.clone()], &mut rgb[out.start * 3..out.end * 3]);
+            // Colors of the row in f64 first, converted to bytes in one straight loop after it,
+            // which the compiler vectorises (the per-pixel conversion was the hottest code).
+            let mut row_rgb = [0.0f64; TILE * 3];
             for (k, (out_id, px)) in out_ids
                 .iter_mut()
-                .zip(out_rgb.chunks_exact_mut(3))
+                .zip(row_rgb.chunks_exact_mut(3))
                 .enumerate()
             {
                 let (i, local) = (tile.x0 + k, local_row + k);
@@ -589,9 +592,10 @@ impl Frame<'_> {
                     }
                 }
                 *out_id = id;
-                for ch in 0..3 {
-                    px[ch] = to_u8(c[ch]);
-                }
+                px.copy_from_slice(&c);
+            }
+            for (o, &c) in out_rgb.iter_mut().zip(&row_rgb) {
+                *o = to_u8(c);
             }
         }
     }
