@@ -8,9 +8,12 @@ MuJoCo's Humanoid-v5 under SyncVectorEnv and EnvPool's Humanoid-v4 (C++ threads;
 ``.venv-envpool`` (EnvPool pins older numpy; ``make envpool-venv`` or this script creates it, and the
 rows are skipped with the reason when it will not install). Every batch steps zero actions with
 autoreset on. Ratios are against SyncVectorEnv of the same env and num_envs, and 2-thread over 1-thread
-rates, all measured in this run.
+rates, all measured in this run. "CPU / wall" is the CPU time the measuring process's threads got per wall
+second: about the thread count on an idle machine, less on a loaded one, where the 2-thread rows cannot
+scale.
 
-    python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool]
+    python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool] [--only ID,...]
+                                 [--no-references]
 """
 
 from __future__ import annotations
@@ -49,31 +52,39 @@ actions = np.zeros((n, *env.action_space.shape[-1:]))
 env.reset()
 for _ in range(3):
     env.step(actions)
-steps, t0 = 0, time.perf_counter()
+steps, t0, c0 = 0, time.perf_counter(), time.process_time()
 while (elapsed := time.perf_counter() - t0) < seconds:
     for _ in range(10):
         env.step(actions)
     steps += 10
-print(json.dumps({"rate": steps * n / elapsed, "version": envpool.__version__}))
+cpu = (time.process_time() - c0) / elapsed
+print(json.dumps({"rate": steps * n / elapsed, "cpu": cpu, "version": envpool.__version__}))
 """
 
 
-def rate(env, seconds: float) -> float:
-    """Env steps per second of a vector env under zero actions (autoreset on)."""
+def rate(env, seconds: float) -> tuple[float, float]:
+    """Env steps per second of a vector env under zero actions (autoreset on), and the CPU seconds this
+    process's threads got per wall second meanwhile (up to the thread count on an idle machine; a loaded
+    one gives less, which is what limits the 2-thread rows there)."""
     actions = np.zeros(env.action_space.shape, dtype=np.float32)
     env.reset(seed=0)
     for _ in range(3):
         env.step(actions)
-    steps, t0 = 0, time.perf_counter()
+    steps, t0, c0 = 0, time.perf_counter(), time.process_time()
     while (elapsed := time.perf_counter() - t0) < seconds:
         for _ in range(10):
             env.step(actions)
         steps += 10
-    return steps * env.num_envs / elapsed
+    return steps * env.num_envs / elapsed, (time.process_time() - c0) / elapsed
 
 
-def geta_cases() -> list[tuple[str, dict]]:
-    return [(env_id, kw) for env_id in _native.ENV_IDS for kw in VARIANTS.get(env_id, [{}])]
+def geta_cases(notes: list[str]) -> list[tuple[str, dict]]:
+    """Every env id of the Rust registry that gymnasium knows (the Python registration), variants too."""
+    missing = [env_id for env_id in _native.ENV_IDS if env_id not in gym.registry]
+    if missing:
+        notes.append(f"not registered with gymnasium, so not measured: {', '.join(missing)}")
+    ids = [env_id for env_id in _native.ENV_IDS if env_id in gym.registry]
+    return [(env_id, kw) for env_id in ids for kw in VARIANTS.get(env_id, [{}])]
 
 
 def envpool_python() -> tuple[Path | None, str]:
@@ -109,7 +120,7 @@ def envpool_rate(python: Path, n: int, threads: int, seconds: float) -> tuple[fl
     if run.returncode != 0:
         return None, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed"
     out = json.loads(run.stdout.strip().splitlines()[-1])
-    return out["rate"], out["version"]
+    return (out["rate"], out["cpu"]), out["version"]
 
 
 def main() -> None:
@@ -117,22 +128,31 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=1.0)
     parser.add_argument("--envs", default="1,16,256")
     parser.add_argument("--no-envpool", action="store_true", help="skip the EnvPool rows")
+    parser.add_argument("--only", default=None, help="measure only these comma-separated geta env ids")
+    parser.add_argument("--no-references", action="store_true", help="skip MuJoCo and EnvPool rows")
     args = parser.parse_args()
     sizes = [int(s) for s in args.envs.split(",")]
     threads = [t for t in (1, 2) if t <= _native.MAX_THREADS]
     notes = []
 
-    print("| env | num_envs | vectorizer | threads | steps/s | sim s / wall s | vs Sync | 2t / 1t |")
-    print("|---|---|---|---|---|---|---|---|")
+    columns = ["env", "num_envs", "vectorizer", "threads", "steps/s", "sim s / wall s", "vs Sync"]
+    print("| " + " | ".join([*columns, "2t / 1t", "CPU / wall"]) + " |")
+    print("|---|---|---|---|---|---|---|---|---|")
 
-    def row(name, n, vectorizer, t, r, dt, sync=None, one=None):
+    def row(name, n, vectorizer, t, measured, dt, sync=None, one=None):
+        r, cpu = measured if isinstance(measured, tuple) else (measured, None)
         vs = f"{r / sync:.1f}x" if sync else ""
         scale = f"{r / one:.2f}" if one else ""
+        load = f"{cpu:.2f}" if cpu is not None else ""
         print(
-            f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.0f} | {vs} | {scale} |", flush=True
+            f"| {name} | {n} | {vectorizer} | {t} | {r:,.0f} | {r * dt:,.0f} | {vs} | {scale} | {load} |",
+            flush=True,
         )
 
-    for env_id, kwargs in geta_cases():
+    only = None if args.only is None else set(args.only.split(","))
+    for env_id, kwargs in geta_cases(notes):
+        if only is not None and env_id not in only:
+            continue
         name = env_id + "".join(f" {k}={v}" for k, v in kwargs.items())
         dt = gym.make(env_id, **kwargs).unwrapped.dt
         for n in sizes:
@@ -140,26 +160,27 @@ def main() -> None:
             row(name, n, "gymnasium SyncVectorEnv", 1, sync, dt)
             if n <= MAX_ASYNC:
                 async_env = AsyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n)
-                row(name, n, "gymnasium AsyncVectorEnv", n, rate(async_env, args.seconds), dt, sync)
+                # The work runs in child processes: this process's CPU time says nothing.
+                row(name, n, "gymnasium AsyncVectorEnv", n, rate(async_env, args.seconds)[0], dt, sync[0])
                 async_env.close()
             one = None
             for t in threads:
                 env = gym.make_vec(
                     env_id, n, vectorization_mode="vector_entry_point", num_threads=t, copy=False, **kwargs
                 )
-                r = rate(env, args.seconds)
-                one = one or r
-                row(name, n, "geta (Rust)", t, r, dt, sync, one if t > 1 else None)
+                measured = rate(env, args.seconds)
+                one = one or measured[0]
+                row(name, n, "geta (Rust)", t, measured, dt, sync[0], one if t > 1 else None)
                 env.close()
 
-    for n in sizes:
+    for n in sizes if not args.no_references else []:
         humanoid = SyncVectorEnv([partial(gym.make, "Humanoid-v5", terminate_when_unhealthy=False)] * n)
         dt = humanoid.envs[0].unwrapped.dt
         row("MuJoCo Humanoid-v5", n, "gymnasium SyncVectorEnv", 1, rate(humanoid, args.seconds), dt)
         humanoid.close()
 
-    if args.no_envpool:
-        notes.append("EnvPool rows skipped (--no-envpool)")
+    if args.no_envpool or args.no_references:
+        notes.append("EnvPool rows skipped (--no-envpool / --no-references)")
     else:
         python, reason = envpool_python()
         if python is None:
@@ -172,7 +193,7 @@ def main() -> None:
                     if r is None:
                         notes.append(f"EnvPool Humanoid-v4 n={n} threads={t} skipped: {version}")
                         continue
-                    one = one or r
+                    one = one or r[0]
                     # Humanoid-v4: 5 MuJoCo steps of 3 ms per env step, as Humanoid-v5.
                     row(
                         f"EnvPool {version} Humanoid-v4",
