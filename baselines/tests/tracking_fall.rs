@@ -39,12 +39,15 @@ fn lean(robot: &Robot, q0: &[f64], delta: f64) -> Vec<f64> {
 struct Outcome {
     fell: bool,
     pelvis_drop: f64,
-    /// Mean and largest COP x and mean COM x over the last second, and the toe edge's x.
+    /// Mean and largest COP x (over the steps with the feet on the floor) and mean COM x over the
+    /// last second, and the toe edge's x.
     cop_x: f64,
     cop_max: f64,
     com_x: f64,
     toe_x: f64,
     mean_weight: f64,
+    /// Steps of the last second without a foot on the floor (no COP: under 1 N of support).
+    airborne: usize,
 }
 
 fn track(guarded: bool, seconds: f64) -> Outcome {
@@ -102,6 +105,7 @@ fn track(guarded: bool, seconds: f64) -> Outcome {
     let steps = (seconds / dt).round() as usize;
     let tail = (1.0 / dt).round() as usize;
     let (mut cop_x, mut com_x, mut w_sum, mut n) = (0.0, 0.0, 0.0, 0usize);
+    let (mut n_cop, mut airborne) = (0usize, 0usize);
     let mut pelvis_drop = 0.0f64;
     let mut cop_max = f64::NEG_INFINITY;
     let mut fell = false;
@@ -118,8 +122,14 @@ fn track(guarded: bool, seconds: f64) -> Outcome {
             break;
         }
         if k + tail >= steps {
-            cop_x += r.cop.x;
-            cop_max = cop_max.max(r.cop.x);
+            // The simulated COP is NaN while no foot carries the robot; it is not averaged in.
+            if r.cop.x.is_finite() {
+                cop_x += r.cop.x;
+                cop_max = cop_max.max(r.cop.x);
+                n_cop += 1;
+            } else {
+                airborne += 1;
+            }
             com_x += center_of_mass(&robot, &mut data, &r.q).x;
             w_sum += r.guard_weight;
             n += 1;
@@ -129,11 +139,12 @@ fn track(guarded: bool, seconds: f64) -> Outcome {
     Outcome {
         fell,
         pelvis_drop,
-        cop_x: cop_x / n,
+        cop_x: cop_x / n_cop.max(1) as f64,
         cop_max,
         com_x: com_x / n,
         toe_x,
         mean_weight: w_sum / n,
+        airborne,
     }
 }
 
@@ -152,10 +163,14 @@ fn the_fall_guard_ends_standing_with_the_cop_at_the_toe_edge() {
     let o = track(true, 6.0);
     eprintln!(
         "guarded, 6 s: fell {}, pelvis drop {:.3} m; last second: COP x mean {:.4} / max {:.4} m, COM x {:.4} m, \
-         toe edge {:.4} m, mean blend weight {:.2}",
-        o.fell, o.pelvis_drop, o.cop_x, o.cop_max, o.com_x, o.toe_x, o.mean_weight
+         toe edge {:.4} m, mean blend weight {:.2}, steps without support {}",
+        o.fell, o.pelvis_drop, o.cop_x, o.cop_max, o.com_x, o.toe_x, o.mean_weight, o.airborne
     );
     assert!(!o.fell);
+    assert_eq!(
+        o.airborne, 0,
+        "steps of the last second with no foot on the floor"
+    );
     // The COP works at the toe edge (it swings about it as the blend weight breathes) with the
     // centre of mass inside the support, far forward of the safe pose's (x = 0).
     assert!(

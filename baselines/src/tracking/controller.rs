@@ -42,6 +42,12 @@ pub struct TrackerConfig {
     /// k_pc, k_dc of (4.9) for the contact links.
     pub kp_c: f64,
     pub kd_c: f64,
+    /// A face contact's desired link acceleration: −kd_face times its velocity along the floor's
+    /// normal and about the two horizontal axes (the motions the floor forbids), instead of the
+    /// print's 0. At 0 a foot that starts to tip keeps its rate (the contact rows only hold its
+    /// acceleration), so every heel lift the reference provokes is kept, and they add up until
+    /// the robot stands on its toes; damped, the tracker itself lays the foot back down.
+    pub kd_face: f64,
     /// Friction coefficient of every contact vertex.
     pub mu: f64,
     pub method: Method,
@@ -71,6 +77,7 @@ impl Default for TrackerConfig {
             kd: 20.0,
             kp_c: 100.0,
             kd_c: 20.0,
+            kd_face: 5.0,
             mu: 0.8,
             method: Method::Algorithm1,
             minimize: Minimize::None,
@@ -92,6 +99,7 @@ impl TrackerConfig {
             ("kd", self.kd),
             ("kp_c", self.kp_c),
             ("kd_c", self.kd_c),
+            ("kd_face", self.kd_face),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ContactError::value(
@@ -436,7 +444,8 @@ impl Tracker {
             self.qdd_des[iv] =
                 self.a_ref[iv] + kd * (self.v_ref[iv] - v[iv]) + kp * (self.q_ref[iq] - q[iq]);
         }
-        // Contact links: 0 on a face, (4.9) in the air, projected (4.10)/(4.11) on an edge/point.
+        // Contact links: on a face 0 but for the damping of the rates the floor forbids, (4.9) in
+        // the air, projected (4.10)/(4.11) on an edge/point.
         let need_ref = self.vertices.iter().any(|vs| vs.len != MAX_VERTICES);
         if need_ref {
             forward_kinematics(&self.robot, &mut self.ref_data, &self.q_ref);
@@ -445,7 +454,13 @@ impl Tracker {
         for i in 0..self.links.len() {
             let verts = self.vertices[i];
             if verts.len == MAX_VERTICES {
-                self.link_acc_des[i] = Vector6::zeros();
+                // [linear; angular] in world axes: v_z, ω_x, ω_y.
+                let vel = mul6(&self.link_j[i], v);
+                let mut acc = Vector6::zeros();
+                for r in [2, 3, 4] {
+                    acc[r] = -self.config.kd_face * vel[r];
+                }
+                self.link_acc_des[i] = acc;
                 continue;
             }
             let e = self.link_error(i, v);

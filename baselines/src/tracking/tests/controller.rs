@@ -182,9 +182,14 @@ fn the_equations_of_motion_hold_with_the_optimized_wrenches() {
         let link = t.contact_links()[i].link;
         let jac = jacobian(&robot, &mut data, &q, link, &Vector3::zeros()).clone();
         rhs += jac.transpose() * r.link_wrench(i);
-        // Face contact: the sole does not accelerate, J q̈ + J̇ q̇ = 0.
+        // Face contact: the sole does not accelerate, J q̈ + J̇ q̇ = 0, but for the damping of its
+        // rates along the floor's normal and about the horizontal axes (kd_face).
         let jdq = jdot_qdot(&robot, &mut data, &q, &v, link, &Vector3::zeros());
-        let acc = &jac * r.qdd() + jdq;
+        let mut acc = &jac * r.qdd() + jdq;
+        let vel = &jac * DVector::from_column_slice(&v);
+        for k in [2, 3, 4] {
+            acc[k] += t.config().kd_face * vel[k];
+        }
         assert!(acc.norm() < 1e-9, "foot {i} accelerates by {}", acc.norm());
     }
     let resid = (&m * r.qdd() - &rhs).norm() / rhs.norm();
