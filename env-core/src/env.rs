@@ -148,6 +148,29 @@ impl fmt::Display for EnvError {
 
 impl std::error::Error for EnvError {}
 
+/// Where an env's episode stands. Every env keeps one, so that a `step` outside a running episode is
+/// a `NeedsReset` error rather than a step from a stale or missing state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Episode {
+    NotStarted,
+    Running,
+    Terminated,
+    Truncated,
+    Diverged,
+}
+
+impl Episode {
+    /// `Ok` while the episode runs; otherwise the error saying why `reset` must come first.
+    pub fn ensure_running(self) -> Result<(), EnvError> {
+        let reason = match self {
+            Episode::Running => return Ok(()),
+            Episode::NotStarted => "step() called before reset()",
+            Episode::Terminated | Episode::Truncated | Episode::Diverged => "the episode has ended",
+        };
+        Err(EnvError::NeedsReset { reason })
+    }
+}
+
 /// Checks an action's length and finiteness, and clips it to [-1, 1] into `out`.
 pub fn validate_action(action: &[f64], out: &mut [f64]) -> Result<(), EnvError> {
     if action.len() != out.len() {

@@ -19,7 +19,7 @@
 use super::draw;
 use crate::env::{
     require_non_negative, require_positive, validate_action, ConfigValue, Configure, Env, EnvError,
-    EnvSpec, StepOutcome,
+    EnvSpec, Episode, StepOutcome,
 };
 use crate::render::{Scene, View};
 use crate::rng::Rng;
@@ -305,13 +305,6 @@ const IK_TOL: f64 = 1e-12;
 /// Beyond this speed (rad/s or m/s) the model has left any physical meaning.
 const DIVERGENCE_SPEED: f64 = 1e3;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Ending {
-    Running,
-    Terminated,
-    Diverged,
-}
-
 pub struct CyclicGait {
     config: CyclicGaitConfig,
     spec: EnvSpec,
@@ -334,7 +327,7 @@ pub struct CyclicGait {
     normal_force: f64,
     impact_margin: f64,
     terms: [f64; 3],
-    ending: Option<Ending>,
+    episode: Episode,
 }
 
 impl CyclicGait {
@@ -401,7 +394,7 @@ impl CyclicGait {
             normal_force: 0.0,
             impact_margin: 0.0,
             terms: [0.0; 3],
-            ending: None,
+            episode: Episode::NotStarted,
             config,
         })
     }
@@ -550,24 +543,12 @@ impl Env for CyclicGait {
         self.impact_margin = 0.0;
         self.terms = [0.0; 3];
         self.update_contact(&[0.0, 0.0]);
-        self.ending = Some(Ending::Running);
+        self.episode = Episode::Running;
         Ok(())
     }
 
     fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
-        match self.ending {
-            None => {
-                return Err(EnvError::NeedsReset {
-                    reason: "step() called before reset()",
-                })
-            }
-            Some(Ending::Terminated) | Some(Ending::Diverged) => {
-                return Err(EnvError::NeedsReset {
-                    reason: "the episode has ended",
-                })
-            }
-            Some(Ending::Running) => {}
-        }
+        self.episode.ensure_running()?;
         let mut a = [0.0; ACTION_DIM];
         validate_action(action, &mut a)?;
         let mut slipped = false;
@@ -576,7 +557,7 @@ impl Env for CyclicGait {
             match self.land(&w) {
                 Ok(feasible) => slipped = !feasible && self.config.terminate_on_slip,
                 Err(()) => {
-                    self.ending = Some(Ending::Diverged);
+                    self.episode = Episode::Diverged;
                     return Ok(StepOutcome {
                         reward: 0.0,
                         terminated: false,
@@ -598,7 +579,7 @@ impl Env for CyclicGait {
         let slot = ((self.time / self.config.dt).round() as usize) % n;
         let roll_then = self.roll_history[slot];
         if !self.integrate(&held) {
-            self.ending = Some(Ending::Diverged);
+            self.episode = Episode::Diverged;
             self.terms = [0.0; 3];
             return Ok(StepOutcome {
                 reward: 0.0,
@@ -628,7 +609,7 @@ impl Env for CyclicGait {
             -self.config.effort_weight * a.iter().map(|v| v * v).sum::<f64>(),
         ];
         if terminated {
-            self.ending = Some(Ending::Terminated);
+            self.episode = Episode::Terminated;
         }
         Ok(StepOutcome {
             reward: self.terms.iter().sum(),
@@ -646,7 +627,7 @@ impl Env for CyclicGait {
     }
 
     fn info(&self, out: &mut [f64]) {
-        let diverged = self.ending == Some(Ending::Diverged);
+        let diverged = self.episode == Episode::Diverged;
         let values = [
             self.terms[0],
             self.terms[1],

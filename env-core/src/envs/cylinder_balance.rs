@@ -45,7 +45,7 @@ mod tests;
 use nalgebra::Point3;
 use rapier3d_f64::prelude::*;
 
-use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, StepOutcome};
+use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, Episode, StepOutcome};
 use crate::model::humanoid::{humanoid, Feet};
 use crate::model::Robot;
 use crate::render::{Scene, View};
@@ -104,13 +104,6 @@ impl Terms {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Ending {
-    Running,
-    Terminated,
-    Diverged,
-}
-
 pub struct CylinderBalance {
     config: CylinderBalanceConfig,
     spec: EnvSpec,
@@ -143,7 +136,7 @@ pub struct CylinderBalance {
     contact: [f64; 2],
     off_time: [f64; 2],
     terms: Terms,
-    ending: Option<Ending>,
+    episode: Episode,
 }
 
 impl CylinderBalance {
@@ -229,7 +222,7 @@ impl CylinderBalance {
             contact: [0.0; 2],
             off_time: [0.0; 2],
             terms: Terms::default(),
-            ending: None,
+            episode: Episode::NotStarted,
             robot,
         })
     }
@@ -436,24 +429,12 @@ impl Env for CylinderBalance {
         self.off_time = [0.0; 2];
         self.terms = Terms::default();
         self.sense();
-        self.ending = Some(Ending::Running);
+        self.episode = Episode::Running;
         Ok(())
     }
 
     fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
-        match self.ending {
-            None => {
-                return Err(EnvError::NeedsReset {
-                    reason: "step() called before reset()",
-                })
-            }
-            Some(Ending::Terminated) | Some(Ending::Diverged) => {
-                return Err(EnvError::NeedsReset {
-                    reason: "the episode has ended",
-                })
-            }
-            Some(Ending::Running) => {}
-        }
+        self.episode.ensure_running()?;
         validate_action(action, &mut self.action)?;
         let limits = self.humanoid.torque_limits();
         if self.config.control == Control::Torque {
@@ -495,7 +476,7 @@ impl Env for CylinderBalance {
         if self.diverged() {
             std::mem::swap(&mut self.readings, &mut self.last_good);
             self.privileged = self.last_privileged;
-            self.ending = Some(Ending::Diverged);
+            self.episode = Episode::Diverged;
             self.terms = Terms::default();
             return Ok(StepOutcome {
                 reward: 0.0,
@@ -521,7 +502,7 @@ impl Env for CylinderBalance {
             effort: -w.effort_weight * self.action.iter().map(|a| a * a).sum::<f64>(),
         };
         if terminated {
-            self.ending = Some(Ending::Terminated);
+            self.episode = Episode::Terminated;
         }
         Ok(StepOutcome {
             reward: self.terms.total(),
@@ -541,7 +522,7 @@ impl Env for CylinderBalance {
 
     fn info(&self, out: &mut [f64]) {
         let c = self.cylinder();
-        let diverged = self.ending == Some(Ending::Diverged);
+        let diverged = self.episode == Episode::Diverged;
         let values = [
             self.terms.alive,
             self.terms.upright,

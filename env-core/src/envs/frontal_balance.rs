@@ -8,7 +8,7 @@ use super::reward::{RewardTerms, RewardWeights};
 use super::sagittal_cylinder::{self, Observe};
 use crate::env::{
     require_non_negative, require_positive, validate_action, ConfigValue, Configure, Env, EnvError,
-    EnvSpec, StepOutcome,
+    EnvSpec, Episode, StepOutcome,
 };
 use crate::render::{Scene, View};
 use crate::rng::Rng;
@@ -122,9 +122,7 @@ pub struct FrontalBalance {
     push_now: f64,
     terms: RewardTerms,
     noise: [f64; 4],
-    /// None before the first reset; Some(true) once the episode has ended.
-    ended: Option<bool>,
-    diverged: bool,
+    episode: Episode,
 }
 
 pub const INFO_KEYS: [&str; 9] = [
@@ -168,8 +166,7 @@ impl FrontalBalance {
             push_now: 0.0,
             terms: RewardTerms::default(),
             noise: [0.0; 4],
-            ended: None,
-            diverged: false,
+            episode: Episode::NotStarted,
         })
     }
 
@@ -206,25 +203,12 @@ impl Env for FrontalBalance {
         self.push_now = 0.0;
         self.terms = RewardTerms::default();
         self.draw_noise();
-        self.ended = Some(false);
-        self.diverged = false;
+        self.episode = Episode::Running;
         Ok(())
     }
 
     fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
-        match self.ended {
-            None => {
-                return Err(EnvError::NeedsReset {
-                    reason: "step() called before reset()",
-                })
-            }
-            Some(true) => {
-                return Err(EnvError::NeedsReset {
-                    reason: "the episode has ended",
-                })
-            }
-            Some(false) => {}
-        }
+        self.episode.ensure_running()?;
         let mut a = [0.0; 1];
         validate_action(action, &mut a)?;
         let u = [a[0] * self.config.max_force];
@@ -235,8 +219,7 @@ impl Env for FrontalBalance {
         self.push_now = push_at(self.time);
         self.draw_noise();
         if !ok {
-            self.ended = Some(true);
-            self.diverged = true;
+            self.episode = Episode::Diverged;
             self.terms = RewardTerms::default();
             return Ok(StepOutcome {
                 reward: 0.0,
@@ -247,7 +230,9 @@ impl Env for FrontalBalance {
         let (y, theta) = (self.sim.q[0], self.sim.q[1]);
         let terminated = theta.abs() > self.config.fall_angle || y.abs() > self.config.max_cop;
         self.terms = self.config.rewards.terms(theta, self.sim.qd[0], &a);
-        self.ended = Some(terminated);
+        if terminated {
+            self.episode = Episode::Terminated;
+        }
         Ok(StepOutcome {
             reward: self.terms.total(),
             terminated,
@@ -275,7 +260,7 @@ impl Env for FrontalBalance {
             self.sim.model.com_y(&self.sim.q),
             self.push_now,
             self.time,
-            f64::from(u8::from(self.diverged)),
+            f64::from(u8::from(self.episode == Episode::Diverged)),
         ];
         out.copy_from_slice(&values);
     }

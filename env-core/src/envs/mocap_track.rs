@@ -28,7 +28,7 @@ use rapier3d_f64::prelude::RigidBodyHandle;
 
 use super::cylinder_balance::{Control, KD_PER_KP, KP_PER_EFFORT, OBS_SENSORS};
 use crate::dynamics::{center_of_mass, forward_kinematics, link_pose, Data};
-use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, StepOutcome};
+use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, Episode, StepOutcome};
 use crate::mocap::{self, ContactState, JointMap, Reference, RetargetOptions};
 use crate::model::humanoid::{humanoid, Feet};
 use crate::model::{Robot, BASE_NQ, BASE_NV};
@@ -107,13 +107,6 @@ pub struct Errors {
     pub mean_position: f64,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Ending {
-    Running,
-    Terminated,
-    Truncated,
-}
-
 pub struct MocapTrack {
     config: MocapTrackConfig,
     spec: EnvSpec,
@@ -145,7 +138,7 @@ pub struct MocapTrack {
     fallen: bool,
     errors: Errors,
     terms: Terms,
-    ending: Option<Ending>,
+    episode: Episode,
     diverged: bool,
 }
 
@@ -285,7 +278,7 @@ impl MocapTrack {
             fallen: false,
             errors: Errors::default(),
             terms: Terms::default(),
-            ending: None,
+            episode: Episode::NotStarted,
             diverged: false,
             robot,
         })
@@ -462,24 +455,12 @@ impl Env for MocapTrack {
         self.terms = Terms::default();
         self.diverged = false;
         self.sense();
-        self.ending = Some(Ending::Running);
+        self.episode = Episode::Running;
         Ok(())
     }
 
     fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
-        match self.ending {
-            None => {
-                return Err(EnvError::NeedsReset {
-                    reason: "step() called before reset()",
-                })
-            }
-            Some(Ending::Terminated) | Some(Ending::Truncated) => {
-                return Err(EnvError::NeedsReset {
-                    reason: "the episode has ended",
-                })
-            }
-            Some(Ending::Running) => {}
-        }
+        self.episode.ensure_running()?;
         validate_action(action, &mut self.action)?;
         if self.config.control == Control::Torque {
             let limits = self.ground.humanoid.torque_limits();
@@ -505,7 +486,7 @@ impl Env for MocapTrack {
             self.q = q_good;
             self.v = v_good;
             self.diverged = true;
-            self.ending = Some(Ending::Truncated);
+            self.episode = Episode::Truncated;
             self.terms = Terms::default();
             return Ok(StepOutcome {
                 reward: 0.0,
@@ -528,9 +509,9 @@ impl Env for MocapTrack {
             || e.mean_position > self.config.max_pose_error;
         let truncated = !terminated && self.reference_time() >= self.reference.duration() - 1e-9;
         if terminated {
-            self.ending = Some(Ending::Terminated);
+            self.episode = Episode::Terminated;
         } else if truncated {
-            self.ending = Some(Ending::Truncated);
+            self.episode = Episode::Truncated;
         }
         Ok(StepOutcome {
             reward: self.terms.total(),

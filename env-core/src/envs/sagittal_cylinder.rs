@@ -7,7 +7,7 @@ use super::push::PushConfig;
 use super::reward::{RewardTerms, RewardWeights};
 use crate::env::{
     require_non_negative, require_positive, validate_action, ConfigValue, Configure, Env, EnvError,
-    EnvSpec, StepOutcome,
+    EnvSpec, Episode, StepOutcome,
 };
 use crate::render::{Scene, View};
 use crate::rng::Rng;
@@ -214,14 +214,6 @@ enum Plant {
     Geta(PlanarSim<3, GetaFoot>),
 }
 
-/// Why an episode ended; `None` while it runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Ending {
-    None,
-    Terminated,
-    Diverged,
-}
-
 pub struct SagittalCylinder {
     config: SagittalConfig,
     spec: EnvSpec,
@@ -235,7 +227,7 @@ pub struct SagittalCylinder {
     normal_force: f64,
     terms: RewardTerms,
     noise: [f64; 8],
-    ending: Option<Ending>,
+    episode: Episode,
 }
 
 pub const INFO_KEYS: [&str; 10] = [
@@ -293,7 +285,7 @@ impl SagittalCylinder {
             normal_force: 0.0,
             terms: RewardTerms::default(),
             noise: [0.0; 8],
-            ending: None,
+            episode: Episode::NotStarted,
         })
     }
 
@@ -398,24 +390,12 @@ impl Env for SagittalCylinder {
         self.terms = RewardTerms::default();
         self.draw_noise();
         self.update_contact(&[0.0, 0.0]);
-        self.ending = Some(Ending::None);
+        self.episode = Episode::Running;
         Ok(())
     }
 
     fn step(&mut self, action: &[f64]) -> Result<StepOutcome, EnvError> {
-        match self.ending {
-            None => {
-                return Err(EnvError::NeedsReset {
-                    reason: "step() called before reset()",
-                })
-            }
-            Some(Ending::Terminated) | Some(Ending::Diverged) => {
-                return Err(EnvError::NeedsReset {
-                    reason: "the episode has ended",
-                })
-            }
-            Some(Ending::None) => {}
-        }
+        self.episode.ensure_running()?;
         let mut a = [0.0; 2];
         validate_action(action, &mut a)?;
         let u = self.config.scale_action(&a);
@@ -429,7 +409,7 @@ impl Env for SagittalCylinder {
         self.push_now = push_at(self.time);
         self.draw_noise();
         if !ok {
-            self.ending = Some(Ending::Diverged);
+            self.episode = Episode::Diverged;
             self.terms = RewardTerms::default();
             return Ok(StepOutcome {
                 reward: 0.0,
@@ -443,7 +423,7 @@ impl Env for SagittalCylinder {
         let terminated = fallen || !self.contact_valid();
         self.terms = self.config.rewards.terms(psi, th0d, &a);
         if terminated {
-            self.ending = Some(Ending::Terminated);
+            self.episode = Episode::Terminated;
         }
         Ok(StepOutcome {
             reward: self.terms.total(),
@@ -462,7 +442,7 @@ impl Env for SagittalCylinder {
 
     fn info(&self, out: &mut [f64]) {
         let (_, _, th0d) = self.posture();
-        let diverged = self.ending == Some(Ending::Diverged);
+        let diverged = self.episode == Episode::Diverged;
         let values = [
             self.terms.alive,
             self.terms.upright,
