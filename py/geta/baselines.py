@@ -30,6 +30,25 @@ def _weights(name: str, value) -> np.ndarray | None:
     return np.ascontiguousarray(array)
 
 
+def _act_with_starts(policy, observation, episode_start) -> np.ndarray:
+    """One batched Rust ``act`` of a policy whose native half restarts env i where ``episode_start[i]`` is
+    true (or, without ``episode_start``, on each env's first call); a single observation gives one action."""
+    obs = np.asarray(observation, dtype=np.float32)
+    single = obs.ndim == 1
+    batch = np.ascontiguousarray(obs.reshape(1, -1) if single else obs)
+    if batch.ndim != 2 or batch.shape[0] != policy.num_envs:
+        raise ValueError(f"observation must have {policy.num_envs} row(s), got shape {obs.shape}")
+    if episode_start is None:
+        start = ~policy._started
+    else:
+        start = np.asarray(episode_start, dtype=bool).reshape(-1)
+        if start.shape != (policy.num_envs,):
+            raise ValueError(f"episode_start must have {policy.num_envs} entries, got {start.shape}")
+    actions = policy._native.act(batch, np.ascontiguousarray(start))
+    policy._started[:] = True
+    return actions[0] if single else actions
+
+
 class LQRBalance:
     """The observer-based LQR balance loop of Zheng's chapter 2 (spec §2.4-2.5, §4), as a policy.
 
@@ -82,20 +101,7 @@ class LQRBalance:
         ``episode_start[i]`` true restarts env i's estimate at the observed configuration; without it,
         the first call of each env starts an episode.
         """
-        obs = np.asarray(observation, dtype=np.float32)
-        single = obs.ndim == 1
-        batch = np.ascontiguousarray(obs.reshape(1, -1) if single else obs)
-        if batch.ndim != 2 or batch.shape[0] != self.num_envs:
-            raise ValueError(f"observation must have {self.num_envs} row(s), got shape {obs.shape}")
-        if episode_start is None:
-            start = ~self._started
-        else:
-            start = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if start.shape != (self.num_envs,):
-                raise ValueError(f"episode_start must have {self.num_envs} entries, got {start.shape}")
-        actions = self._native.act(batch, np.ascontiguousarray(start))
-        self._started[:] = True
-        return (actions[0] if single else actions), state
+        return _act_with_starts(self, observation, episode_start), state
 
 
 class CyclicGait:
@@ -300,17 +306,4 @@ class FullBodyBalance:
         ``episode_start[i]`` true makes env i's current pose its posture reference and restarts its
         loops at the measured configuration; without it, the first call of each env starts an episode.
         """
-        obs = np.asarray(observation, dtype=np.float32)
-        single = obs.ndim == 1
-        batch = np.ascontiguousarray(obs.reshape(1, -1) if single else obs)
-        if batch.ndim != 2 or batch.shape[0] != self.num_envs:
-            raise ValueError(f"observation must have {self.num_envs} row(s), got shape {obs.shape}")
-        if episode_start is None:
-            start = ~self._started
-        else:
-            start = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if start.shape != (self.num_envs,):
-                raise ValueError(f"episode_start must have {self.num_envs} entries, got {start.shape}")
-        actions = self._native.act(batch, np.ascontiguousarray(start))
-        self._started[:] = True
-        return (actions[0] if single else actions), state
+        return _act_with_starts(self, observation, episode_start), state
