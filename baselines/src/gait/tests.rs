@@ -243,3 +243,20 @@ fn hundred_cycles_from_an_optimal_state_stay_cyclic() {
     }
     assert!((mean - 0.2).abs() < 1e-4, "{mean}");
 }
+
+#[test]
+fn maintenance_keeps_a_hundred_cycles_under_model_error() {
+    // §3.4.5.3: the plant's lump mass and inertia are m2 = 70 kg, I2 = 15 kg m² (the controller
+    // keeps 61 and 12) and the ankle torque gets N(0, 0.2²) N m every control step; maintenance
+    // with k_p = k_s = 0.2 keeps walking, and the mean rolling speed stays near 0.2 rad/s.
+    let mut c = env_core::envs::CyclicGaitConfig {
+        torque_noise: 0.2,
+        ..Default::default()
+    };
+    c.sim.m2 = 70.0;
+    c.sim.i2 = 15.0;
+    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, 7);
+    assert_eq!(rolls.len(), 100, "walk ended early");
+    assert_eq!(fallbacks, 0);
+    assert!((mean - 0.2).abs() < 0.05 * 0.2, "mean speed {mean}");
+}

@@ -76,7 +76,11 @@ pub struct CyclicGaitConfig {
     pub substeps: usize,
     pub dynamics: Dynamics,
     /// What an action of ±1 stands for: residual ankle torque (N m), residual leg force (N), and the
-    /// swing velocity offset from the plan's (rad/s, rad/s, m/s).
+    /// swing velocity offset from the plan's (rad/s, rad/s, m/s). The swing scale must cover what
+    /// maintenance asks for: the chapter-3 plan lands with the swing foot spinning at ≈1.3e3 rad/s
+    /// (the foot's inertia is small, so the impact QP (3.31) leaves that direction nearly free),
+    /// and its corrections under the chapter's model errors reach ≈200 rad/s; at ±2 rad/s the
+    /// maintenance saturated and the walk ended after 5-6 landings.
     pub max_residual_torque: f64,
     pub max_residual_force: f64,
     pub max_swing_rate: f64,
@@ -110,7 +114,7 @@ impl Default for CyclicGaitConfig {
             dynamics: Dynamics::Nonlinear,
             max_residual_torque: 50.0,
             max_residual_force: 100.0,
-            max_swing_rate: 2.0,
+            max_swing_rate: 500.0,
             approximate_gait: false,
             terminate_on_slip: true,
             heel_length: 0.055,
