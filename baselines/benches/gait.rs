@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     let x = found.least_energy().expect("a cyclic gait").x;
-    let maintenance = Maintenance::new(&config, &x, 0.2, 0.2).unwrap();
+    let maintenance = Maintenance::new(&config, &x, 0.2, 0.2, false).unwrap();
     let mut x_sf = cl.final_state(&x);
     x_sf[4] += 0.01;
 

@@ -169,13 +169,18 @@ class CyclicGaitPolicy:
     Args:
         env: a ``CyclicGait-v0`` env (or wrapper), or a geta vector env of one.
         k_p, k_s: the blending gains of (3.41)-(3.42), in [0, 1].
+        roll_feedback: lower the speed row (3.38) by the last step's roll prediction error (the plant's
+            roll minus the nominal flow's), so that a model error does not bias the mean speed; ``False`` is
+            (3.38) as printed. A deviation from the dissertation (evals/reports/cyclic_gait.md).
     """
 
-    def __init__(self, env, k_p: float = 0.2, k_s: float = 0.2):
+    def __init__(self, env, k_p: float = 0.2, k_s: float = 0.2, roll_feedback: bool = True):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != "geta/CyclicGait-v0":
             raise ValueError(f"CyclicGaitPolicy acts on geta/CyclicGait-v0, got {env_id!r}")
-        self._native = _native.CyclicGaitPolicy(kwargs, num_envs, float(k_p), float(k_s))
+        if not isinstance(roll_feedback, bool):
+            raise TypeError(f"roll_feedback must be a bool, got {type(roll_feedback).__name__}")
+        self._native = _native.CyclicGaitPolicy(kwargs, num_envs, float(k_p), float(k_s), roll_feedback)
         self.num_envs = num_envs
 
     @property

@@ -165,18 +165,19 @@ pub struct PyCyclicGaitPolicy {
 #[pymethods]
 impl PyCyclicGaitPolicy {
     #[new]
-    #[pyo3(signature = (env_kwargs, num_envs=1, k_p=0.2, k_s=0.2))]
+    #[pyo3(signature = (env_kwargs, num_envs=1, k_p=0.2, k_s=0.2, roll_feedback=true))]
     fn new(
         py: Python<'_>,
         env_kwargs: &Bound<'_, PyDict>,
         num_envs: usize,
         k_p: f64,
         k_s: f64,
+        roll_feedback: bool,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
         let config = CyclicGaitConfig::from_kwargs(&kwargs).map_err(value_error)?;
         let inner = py
-            .detach(|| CyclicGaitPolicy::new(&config, num_envs, k_p, k_s))
+            .detach(|| CyclicGaitPolicy::new(&config, num_envs, k_p, k_s, roll_feedback))
             .map_err(value_error)?;
         Ok(PyCyclicGaitPolicy { inner })
     }

@@ -8,6 +8,13 @@
 //!    p̄ = (1 − k_p) p_sf + k_p p*, θ̄̇ = (1 − k_s) θ̇_s0 + k_s θ̇*, subject to the speed row (3.38)
 //!    a12ᵀ P q̇ = θ̇0^d T − (a11 − e1)ᵀ θ_c0 and the friction cones: a smooth NLP in w ∈ ℝ³ with one
 //!    equality, solved by the constrained Gauss–Newton of [`super::lm`] from the QP (3.31) solution.
+//!
+//! **Deviation (roll feedback, optional).** (3.38) asks the nominal model to roll θ̇0^d T over the
+//! next step, so a model error that biases every step's roll the same way biases the mean speed
+//! (−7.6 % at θ̇0^d = 0.4 rad/s with m2 = 80 kg, I2 = 20 kg m², evals/reports/cyclic_gait.md). With
+//! `roll_feedback` the row's right side is lowered by the step just walked's prediction error,
+//! (θ0_sf − θ0_s0) − (a1(T) − e1)ᵀ x_s0: the plant's measured roll minus what the nominal flow
+//! (3.7) predicted from the same start.
 
 use super::impulse::{best_impulse, FRICTION_TOL};
 use super::lm::{minimize, LinearConstraints, LmOptions};
@@ -31,6 +38,8 @@ pub struct Maintenance {
     pub k_s: f64,
     pub w_p: Matrix2<f64>,
     pub w_s: Vector4<f64>,
+    /// Correct (3.38) by the last step's roll prediction error (module docs).
+    pub roll_feedback: bool,
 }
 
 /// One step's plan.
@@ -54,6 +63,7 @@ impl Maintenance {
         target: &FlatState,
         k_p: f64,
         k_s: f64,
+        roll_feedback: bool,
     ) -> Result<Self, GaitError> {
         for (name, k) in [("k_p", k_p), ("k_s", k_s)] {
             if !(0.0..=1.0).contains(&k) {
@@ -74,6 +84,7 @@ impl Maintenance {
             k_s,
             w_p: config.w_p,
             w_s: Vector4::repeat(1.0),
+            roll_feedback,
         })
     }
 
@@ -91,7 +102,12 @@ impl Maintenance {
             a1.fixed_rows::<4>(4).into_owned(),
         );
         a11[0] -= 1.0;
-        let rhs = self.config.speed * self.config.period - a11.dot(&theta_c);
+        let mut rhs = self.config.speed * self.config.period - a11.dot(&theta_c);
+        if self.roll_feedback {
+            // a11 already holds a11 − e1, so this is the nominal roll (a1(T) − e1)ᵀ x_s0.
+            let predicted = a11.dot(&theta(x_s0)) + a12.dot(&x_s0.fixed_rows::<4>(4));
+            rhs -= (x_sf[0] - x_s0[0]) - predicted;
+        }
         let speed_row = |m: &ImpactModel| -> Option<(RowVector3<f64>, f64)> {
             let e: RowVector3<f64> = a12.transpose() * m.selector * m.null_basis;
             Some((e, rhs - a12.dot(&(m.selector * m.particular))))

@@ -10,8 +10,10 @@ pub const PLAN_STARTS: usize = 12;
 pub const PLAN_SEED: u64 = 0;
 
 /// The plan keeps the contact this fraction of the sole inside the heel and the toe, a margin for
-/// the disturbances and model errors the env simulates.
-pub const SOLE_MARGIN: f64 = 0.25;
+/// the disturbances and model errors the env simulates. At 0.25 no exact gait of θ̇0^d = 0.4 rad/s
+/// exists at any period tried (T = 0.25-0.5 s: the heel bound is active, E ≥ 3e-6); 0.1 keeps one
+/// at T = 0.25 s.
+pub const SOLE_MARGIN: f64 = 0.1;
 
 /// The plan's friction coefficient is this fraction of the env's, so that planned impulses stay
 /// inside the simulated cones when the model is off.

@@ -2,7 +2,8 @@
 //!
 //! The env runs the LQR loop itself, so between landings the policy's residual is zero. When the
 //! observation's phase is 1 (the swing foot lands at the next step), it plans the landing with
-//! [`Maintenance`] on the nominal model and sends the swing velocity as its offset from the plan's.
+//! [`Maintenance`] on the nominal model and sends the swing velocity as its offset from the plan's
+//! (clamped to the env's `max_swing_rate`).
 
 use super::plan::{design_plan, gait_config};
 use super::{GaitError, Maintenance};
@@ -30,12 +31,19 @@ impl CyclicGaitPolicy {
         num_envs: usize,
         k_p: f64,
         k_s: f64,
+        roll_feedback: bool,
     ) -> Result<Self, GaitError> {
         if num_envs == 0 {
             return Err(env_core::env::EnvError::config("num_envs", "must be >= 1, got 0").into());
         }
         let plan = design_plan(env)?;
-        let maintenance = Maintenance::new(&gait_config(env), &plan.initial_state, k_p, k_s)?;
+        let maintenance = Maintenance::new(
+            &gait_config(env),
+            &plan.initial_state,
+            k_p,
+            k_s,
+            roll_feedback,
+        )?;
         Ok(CyclicGaitPolicy {
             maintenance,
             plan,

@@ -197,12 +197,13 @@ fn walk(
     config: env_core::envs::CyclicGaitConfig,
     cycles: usize,
     k: f64,
+    roll_feedback: bool,
     seed: u64,
 ) -> (Vec<f64>, f64, usize) {
     use env_core::env::Env;
     let plan = design_plan(&config).unwrap();
     let mut env = env_core::envs::CyclicGait::new(config.clone(), plan).unwrap();
-    let mut policy = CyclicGaitPolicy::new(&config, 1, k, k).unwrap();
+    let mut policy = CyclicGaitPolicy::new(&config, 1, k, k, roll_feedback).unwrap();
     env.reset(Some(seed)).unwrap();
     let n = config.steps_per_period();
     let mut rolls = Vec::new();
@@ -235,7 +236,7 @@ fn hundred_cycles_from_an_optimal_state_stay_cyclic() {
         dynamics: env_core::envs::Dynamics::Linear,
         ..Default::default()
     };
-    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, 1);
+    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, false, 1);
     assert_eq!(rolls.len(), 100);
     assert_eq!(fallbacks, 0);
     for r in &rolls {
@@ -248,15 +249,37 @@ fn hundred_cycles_from_an_optimal_state_stay_cyclic() {
 fn maintenance_keeps_a_hundred_cycles_under_model_error() {
     // §3.4.5.3: the plant's lump mass and inertia are m2 = 70 kg, I2 = 15 kg m² (the controller
     // keeps 61 and 12) and the ankle torque gets N(0, 0.2²) N m every control step; maintenance
-    // with k_p = k_s = 0.2 keeps walking, and the mean rolling speed stays near 0.2 rad/s.
+    // with k_p = k_s = 0.2 and roll feedback keeps walking, and the mean rolling speed stays near
+    // 0.2 rad/s (on the nonlinear plant).
     let mut c = env_core::envs::CyclicGaitConfig {
         torque_noise: 0.2,
         ..Default::default()
     };
     c.sim.m2 = 70.0;
     c.sim.i2 = 15.0;
-    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, 7);
+    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, true, 7);
     assert_eq!(rolls.len(), 100, "walk ended early");
     assert_eq!(fallbacks, 0);
     assert!((mean - 0.2).abs() < 0.05 * 0.2, "mean speed {mean}");
+}
+
+#[test]
+fn maintenance_keeps_a_hundred_faster_cycles_under_larger_model_error() {
+    // Fig. 3.12: θ̇0^d = 0.4 rad/s with m2 = 80 kg, I2 = 20 kg m² and σ = 0.5 N m. At T = 0.5 s
+    // no cyclic gait exists (see the report), at T = 0.25 s one does (the same 0.1 rad per step);
+    // on the planning model's linear plant (3.7) maintenance keeps it. Without roll feedback the
+    // mean speed is 7.6 % low (0.370 rad/s).
+    let mut c = env_core::envs::CyclicGaitConfig {
+        period: 0.25,
+        speed: 0.4,
+        torque_noise: 0.5,
+        dynamics: env_core::envs::Dynamics::Linear,
+        ..Default::default()
+    };
+    c.sim.m2 = 80.0;
+    c.sim.i2 = 20.0;
+    let (rolls, mean, fallbacks) = walk(c, 100, 0.2, true, 7);
+    assert_eq!(rolls.len(), 100, "walk ended early");
+    assert_eq!(fallbacks, 0);
+    assert!((mean - 0.4).abs() < 0.05 * 0.4, "mean speed {mean}");
 }

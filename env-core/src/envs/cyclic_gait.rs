@@ -79,7 +79,7 @@ pub struct CyclicGaitConfig {
     /// swing velocity offset from the plan's (rad/s, rad/s, m/s). The swing scale must cover what
     /// maintenance asks for: the chapter-3 plan lands with the swing foot spinning at ≈1.3e3 rad/s
     /// (the foot's inertia is small, so the impact QP (3.31) leaves that direction nearly free),
-    /// and its corrections under the chapter's model errors reach ≈200 rad/s; at ±2 rad/s the
+    /// and its corrections under the chapter's model errors reach ≈370 rad/s; at ±2 rad/s the
     /// maintenance saturated and the walk ended after 5-6 landings.
     pub max_residual_torque: f64,
     pub max_residual_force: f64,
@@ -114,7 +114,7 @@ impl Default for CyclicGaitConfig {
             dynamics: Dynamics::Nonlinear,
             max_residual_torque: 50.0,
             max_residual_force: 100.0,
-            max_swing_rate: 500.0,
+            max_swing_rate: 1000.0,
             approximate_gait: false,
             terminate_on_slip: true,
             heel_length: 0.055,
@@ -302,8 +302,10 @@ pub const INFO_KEYS: [&str; 14] = [
 pub const OBS_DIM: usize = 17;
 pub const ACTION_DIM: usize = 5;
 
-/// Contact margins (N s, m/s) above −this count as inside the friction cones.
-const IMPACT_TOL: f64 = 1e-9;
+/// Contact margins (N s, m/s) above −this count as inside the friction cones. The planned landing
+/// releases the support foot at zero separation speed (the constraint is active), so the plant's
+/// landing sits within ~2e-9 m/s of it: 1e-9 called such landings slips.
+const IMPACT_TOL: f64 = 1e-6;
 /// IK tolerance of the landing (3.37).
 const IK_TOL: f64 = 1e-12;
 /// Beyond this speed (rad/s or m/s) the model has left any physical meaning.

@@ -28,11 +28,11 @@ class CyclicGaitEnv(GetaEnv):
     |---|---|---|
     | 0 | residual ankle torque added to the LQR feedback | ``action[0] * max_residual_torque`` N·m (default 50) |
     | 1 | residual leg force added to the LQR feedback | ``action[1] * max_residual_force`` N (default 100) |
-    | 2-4 | swing-leg pre-impact velocity [α̇, θ̇2, l̇], offset from the plan's | ``action[2:5] * max_swing_rate`` (default 500 rad/s, m/s) |
+    | 2-4 | swing-leg pre-impact velocity [α̇, θ̇2, l̇], offset from the plan's | ``action[2:5] * max_swing_rate`` (default 1000 rad/s, m/s) |
 
     Entries 2-4 are read only on the step that begins with a landing (observation phase = 1). The swing scale is
     large because the planned gait lands with the swing foot spinning at about 1.3e3 rad/s (its inertia is small)
-    and the baseline's maintenance corrects it by up to about 200 rad/s under the chapter's model errors.
+    and the baseline's maintenance corrects it by up to about 370 rad/s under the chapter's model errors.
 
     ## Observation space
     ``Box(-inf, inf, (17,), float32)``: the support leg's state x = [θ0, θ1, θ2, l, θ̇0, θ̇1, θ̇2, l̇] in the current
@@ -69,7 +69,7 @@ class CyclicGaitEnv(GetaEnv):
     | ``dynamics`` | ``"nonlinear"`` | plant: ``"nonlinear"`` flat-foot model, or ``"linear"`` (its linearization, the model the gait is planned on) |
     | ``mu``, ``hip_mass`` | 1.0, ``"split"`` | friction coefficient; lump mass per leg in the collision model (``"split"``: m2/2 each, ``"printed"``: m2 each) |
     | ``dt``, ``substeps`` | 0.002, 2 | control step (s, ``period`` must be a multiple) and RK4 substeps |
-    | ``max_residual_torque``, ``max_residual_force``, ``max_swing_rate`` | 50, 100, 500 | action scaling |
+    | ``max_residual_torque``, ``max_residual_force``, ``max_swing_rate`` | 50, 100, 1000 | action scaling |
     | ``approximate_gait`` | False | if no exact cyclic gait exists, start from the least-cost state (its cost in ``info["plan_cost"]``) instead of raising |
     | ``terminate_on_slip`` | True | end the episode when a landing slips |
     | ``heel_length``, ``toe_length`` | 0.055, 0.197 | sole: ankle to heel and to toe (m) |
