@@ -26,7 +26,8 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     let x = found.least_energy().expect("a cyclic gait").x;
-    let maintenance = Maintenance::new(&config, &x, 0.2, 0.2, false).unwrap();
+    let maintenance = Maintenance::new(&config, &x, 0.2, 0.2).unwrap();
+    let roll = maintenance.step_roll();
     let mut x_sf = cl.final_state(&x);
     x_sf[4] += 0.01;
 
@@ -39,7 +40,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(evaluate(&cl, &config, black_box(&x)).unwrap().cost))
     });
     group.bench_function("maintenance_plan", |b| {
-        b.iter(|| black_box(maintenance.plan(black_box(&x_sf), &x).unwrap().cost))
+        b.iter(|| black_box(maintenance.plan(black_box(&x_sf), &x, roll).unwrap().cost))
     });
     group.finish();
 
@@ -61,7 +62,7 @@ fn bench(c: &mut Criterion) {
         black_box(evaluate(&cl, &config, &x).unwrap().cost);
     });
     let plan = time(50, &mut || {
-        black_box(maintenance.plan(&x_sf, &x).unwrap().cost);
+        black_box(maintenance.plan(&x_sf, &x, roll).unwrap().cost);
     });
     println!(
         "anchor expm {:.1} us; evaluate E {:.1} us (ratio {:.2}); maintenance plan {:.1} us (ratio {:.1})",

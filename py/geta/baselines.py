@@ -169,9 +169,9 @@ class CyclicGaitPolicy:
     Args:
         env: a ``CyclicGait-v0`` env (or wrapper), or a geta vector env of one.
         k_p, k_s: the blending gains of (3.41)-(3.42), in [0, 1].
-        roll_feedback: lower the speed row (3.38) by the last step's roll prediction error (the plant's
-            roll minus the nominal flow's), so that a model error does not bias the mean speed; ``False`` is
-            (3.38) as printed. A deviation from the dissertation (evals/reports/cyclic_gait.md).
+        roll_feedback: plan each step to roll θ̇0^d T minus the last step's miss (its measured roll minus the
+            roll it was planned to make), so that a model error does not bias the mean speed; ``False`` is the
+            speed row (3.38) as printed. A deviation from the dissertation (evals/reports/cyclic_gait.md).
     """
 
     def __init__(self, env, k_p: float = 0.2, k_s: float = 0.2, roll_feedback: bool = True):

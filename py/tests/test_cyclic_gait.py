@@ -138,6 +138,8 @@ def test_policy_walks_the_planned_gait():
     assert policy.fallbacks == 0
     with pytest.raises(ValueError, match="shape"):
         policy.predict(np.zeros(9, dtype=np.float32))
+    with pytest.raises(TypeError, match="roll_feedback"):
+        CyclicGaitPolicy(env, roll_feedback=1)
 
 
 def test_vector_env_takes_sim_params_and_matches_single_envs():

@@ -9,12 +9,8 @@
 //!    a12ᵀ P q̇ = θ̇0^d T − (a11 − e1)ᵀ θ_c0 and the friction cones: a smooth NLP in w ∈ ℝ³ with one
 //!    equality, solved by the constrained Gauss–Newton of [`super::lm`] from the QP (3.31) solution.
 //!
-//! **Deviation (roll feedback, optional).** (3.38) asks the nominal model to roll θ̇0^d T over the
-//! next step, so a model error that biases every step's roll the same way biases the mean speed
-//! (−7.6 % at θ̇0^d = 0.4 rad/s with m2 = 80 kg, I2 = 20 kg m², evals/reports/cyclic_gait.md). With
-//! `roll_feedback` the row's right side is lowered by the step just walked's prediction error,
-//! (θ0_sf − θ0_s0) − (a1(T) − e1)ᵀ x_s0: the plant's measured roll minus what the nominal flow
-//! (3.7) predicted from the same start.
+//! [`Maintenance::plan`] takes the right side of the speed row as the next step's roll: θ̇0^d T in
+//! (3.38); the policy's roll feedback ([`super::CyclicGaitPolicy`]) passes a corrected one.
 
 use super::impulse::{best_impulse, FRICTION_TOL};
 use super::lm::{minimize, LinearConstraints, LmOptions};
@@ -38,8 +34,6 @@ pub struct Maintenance {
     pub k_s: f64,
     pub w_p: Matrix2<f64>,
     pub w_s: Vector4<f64>,
-    /// Correct (3.38) by the last step's roll prediction error (module docs).
-    pub roll_feedback: bool,
 }
 
 /// One step's plan.
@@ -63,7 +57,6 @@ impl Maintenance {
         target: &FlatState,
         k_p: f64,
         k_s: f64,
-        roll_feedback: bool,
     ) -> Result<Self, GaitError> {
         for (name, k) in [("k_p", k_p), ("k_s", k_s)] {
             if !(0.0..=1.0).contains(&k) {
@@ -84,30 +77,40 @@ impl Maintenance {
             k_s,
             w_p: config.w_p,
             w_s: Vector4::repeat(1.0),
-            roll_feedback,
         })
     }
 
+    /// The roll θ̇0^d T that (3.38) asks of every step.
+    pub fn step_roll(&self) -> f64 {
+        self.config.speed * self.config.period
+    }
+
+    /// The cylinder roll (a1(T) − e1)ᵀ x0 of a step from x0 under the nominal flow (3.7).
+    pub fn nominal_roll(&self, x0: &FlatState) -> f64 {
+        self.closed_loop.phi.row(0).transpose().dot(x0) - x0[0]
+    }
+
     /// The landing and swing velocity for the actual pre-impact state `x_sf` of a step that started
-    /// at `x_s0`.
-    pub fn plan(&self, x_sf: &FlatState, x_s0: &FlatState) -> Result<MaintenanceStep, GaitError> {
+    /// at `x_s0`, such that the next step rolls the cylinder by `roll` under the nominal model
+    /// ((3.38) has `roll` = [`Self::step_roll`]).
+    pub fn plan(
+        &self,
+        x_sf: &FlatState,
+        x_s0: &FlatState,
+        roll: f64,
+    ) -> Result<MaintenanceStep, GaitError> {
         let model = &self.config.impact.model;
         let p_sf = com_position(model, &theta(x_sf));
         let theta_c = landing_configuration(model, &p_sf, &theta(x_s0), IK_TOL)?;
 
-        // (3.38) on w: a12ᵀ P (q_p + Z w) = θ̇0^d T − (a11 − e1)ᵀ θ_c0.
+        // (3.38) on w: a12ᵀ P (q_p + Z w) = roll − (a11 − e1)ᵀ θ_c0.
         let a1 = self.closed_loop.phi.row(0).transpose();
         let (mut a11, a12) = (
             a1.fixed_rows::<4>(0).into_owned(),
             a1.fixed_rows::<4>(4).into_owned(),
         );
         a11[0] -= 1.0;
-        let mut rhs = self.config.speed * self.config.period - a11.dot(&theta_c);
-        if self.roll_feedback {
-            // a11 already holds a11 − e1, so this is the nominal roll (a1(T) − e1)ᵀ x_s0.
-            let predicted = a11.dot(&theta(x_s0)) + a12.dot(&x_s0.fixed_rows::<4>(4));
-            rhs -= (x_sf[0] - x_s0[0]) - predicted;
-        }
+        let rhs = roll - a11.dot(&theta_c);
         let speed_row = |m: &ImpactModel| -> Option<(RowVector3<f64>, f64)> {
             let e: RowVector3<f64> = a12.transpose() * m.selector * m.null_basis;
             Some((e, rhs - a12.dot(&(m.selector * m.particular))))

@@ -10,9 +10,10 @@ pub const PLAN_STARTS: usize = 12;
 pub const PLAN_SEED: u64 = 0;
 
 /// The plan keeps the contact this fraction of the sole inside the heel and the toe, a margin for
-/// the disturbances and model errors the env simulates. At 0.25 no exact gait of θ̇0^d = 0.4 rad/s
-/// exists at any period tried (T = 0.25-0.5 s: the heel bound is active, E ≥ 3e-6); 0.1 keeps one
-/// at T = 0.25 s.
+/// the disturbances and model errors the env simulates. 0.1: at 0.25 the least-energy gait of
+/// θ̇0^d = 0.4 rad/s, T = 0.2 s is a different gait, and under the chapter's model error (m2 = 80 kg)
+/// the walk ends at its first landing; at 0.1 it is the family of the 0.2 rad/s gait, which
+/// maintenance keeps for 100 cycles (evals/reports/cyclic_gait.md).
 pub const SOLE_MARGIN: f64 = 0.1;
 
 /// The plan's friction coefficient is this fraction of the env's, so that planned impulses stay

@@ -191,6 +191,16 @@ fn penalty_method_also_converges() {
     assert!(out.states.iter().all(|s| s.cost.is_finite()));
 }
 
+/// The policy's action for the env's observation.
+fn act(policy: &mut CyclicGaitPolicy, env: &env_core::envs::CyclicGait) -> [f64; 5] {
+    use env_core::env::Env;
+    let mut obs = [0.0f32; 17];
+    env.observe(&mut obs);
+    let mut a = [0.0f32; 5];
+    policy.act(&obs, &mut a).unwrap();
+    a.map(f64::from)
+}
+
 /// Runs `cycles` gait steps of the env under the baseline policy; returns the cylinder roll of each
 /// completed step and the env's final mean speed.
 fn walk(
@@ -210,8 +220,7 @@ fn walk(
     let mut last = 0.0;
     let mut info = vec![0.0; env.spec().info_keys.len()];
     for _ in 0..cycles * n + 1 {
-        let phase = if env.landing_pending() { 1.0 } else { 0.0 };
-        let a = policy.act_state(&env.state(), &env.step_start(), phase);
+        let a = act(&mut policy, &env);
         let before = env.landing_pending();
         let out = env.step(&a).unwrap();
         if before {
@@ -265,15 +274,13 @@ fn maintenance_keeps_a_hundred_cycles_under_model_error() {
 
 #[test]
 fn maintenance_keeps_a_hundred_faster_cycles_under_larger_model_error() {
-    // Fig. 3.12: θ̇0^d = 0.4 rad/s with m2 = 80 kg, I2 = 20 kg m² and σ = 0.5 N m. At T = 0.5 s
-    // no cyclic gait exists (see the report), at T = 0.25 s one does (the same 0.1 rad per step);
-    // on the planning model's linear plant (3.7) maintenance keeps it. Without roll feedback the
-    // mean speed is 7.6 % low (0.370 rad/s).
+    // Fig. 3.12: θ̇0^d = 0.4 rad/s with m2 = 80 kg, I2 = 20 kg m² and σ = 0.5 N m. No cyclic gait
+    // of T = 0.5 s reaches 0.4 rad/s within the printed bounds (see the report); at T = 0.2 s one
+    // does, and maintenance keeps it on the nonlinear plant.
     let mut c = env_core::envs::CyclicGaitConfig {
-        period: 0.25,
+        period: 0.2,
         speed: 0.4,
         torque_noise: 0.5,
-        dynamics: env_core::envs::Dynamics::Linear,
         ..Default::default()
     };
     c.sim.m2 = 80.0;
