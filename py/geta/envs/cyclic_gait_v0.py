@@ -18,7 +18,7 @@ class CyclicGaitEnv(GetaEnv):
     collision model (3.19)-(3.29) maps the state to the new support leg: the support foot sticks if its impulse
     stays in its friction cone, otherwise it releases (separates) or slides with its impulse on the cone's edge. Each episode starts in the optimal cyclic gait (3.35) for
     ``period`` and ``speed``, planned in Rust when the env is built (a request no gait reaches raises
-    ``ValueError``; 0.4 rad/s needs ``period=0.25``, see evals/reports/cyclic_gait.md). The plant may differ from the controller's model (``sim_params``), and the ankle torque gets
+    ``ValueError``; 0.4 rad/s needs a shorter ``period``, e.g. 0.2, see evals/reports/cyclic_gait.md). The plant may differ from the controller's model (``sim_params``), and the ankle torque gets
     Gaussian noise of std ``torque_noise`` every control step.
 
     ## Action space
