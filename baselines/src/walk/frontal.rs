@@ -90,10 +90,24 @@ impl FrontalPlanner {
     }
 
     /// u* of (3.5) over `n` frames from the state `x0` = [y, θ, ẏ, θ̇] to the COP target `y_ref`, with
-    /// W = `w`·I.
+    /// W = `w`·I; the nominal ramp starts at the model's COM y + l0 sin θ.
     pub fn plan(
         &self,
         x0: &Vector4<f64>,
+        y_ref: f64,
+        n: usize,
+        w: f64,
+    ) -> Result<FrontalPlan, ControlError> {
+        let y0 = self.model.com_y(&Vector2::new(x0[0], x0[1]));
+        self.plan_from_com(x0, y0, y_ref, n, w)
+    }
+
+    /// [`Self::plan`] with the ramp starting at the COM `y0` given: a kinematic reference whose
+    /// COM is its last u (the IK puts it there) starts from it, so u has no jump.
+    pub fn plan_from_com(
+        &self,
+        x0: &Vector4<f64>,
+        y0: f64,
         y_ref: f64,
         n: usize,
         w: f64,
@@ -110,10 +124,11 @@ impl FrontalPlanner {
                 reason: format!("must be a finite weight > 0, got {w}"),
             });
         }
-        if !y_ref.is_finite() || x0.iter().any(|v| !v.is_finite()) {
-            return Err(ControlError::NonFinite { name: "x0, y_ref" });
+        if !(y_ref.is_finite() && y0.is_finite()) || x0.iter().any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                name: "x0, y0, y_ref",
+            });
         }
-        let y0 = self.model.com_y(&Vector2::new(x0[0], x0[1]));
         let nominal = DVector::from_fn(n, |k, _| y0 + k as f64 * (y_ref - y0) / n as f64);
         let (free, m) = self.prediction(x0, n);
         let gap = y_ref - free - m.dot(&nominal);

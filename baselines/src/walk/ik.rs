@@ -2,7 +2,7 @@
 //! §7.1 state a: "COM over the axis, root orientation kept, IK"), on env-core's own dynamics model.
 //!
 //! Tasks, all in the model's world frame (the walk uses the cylinder-axis frame): the 6D pose of
-//! each sole centre, the COM (3D, or only its horizontal part) and the pelvis orientation, 18 rows
+//! each foot's sole point, the COM (3D, or only its horizontal part) and the pelvis orientation, 18 rows
 //! in all. The step is the damped least-squares solution with a posture term in the tasks' null
 //! space: dq = z + Jᵀ(JJᵀ + λ²I)⁻¹(e − Jz), z = k (q_nom − q) on the joints, which is
 //! J⁺e + (I − J⁺J)z as λ → 0. The damping follows the residual, λ² = μ‖e‖² (Yamashita-Fukushima),
@@ -64,7 +64,7 @@ impl std::error::Error for IkError {}
 /// What the IK should reach, in the model's world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IkTargets {
-    /// World poses of the left and right sole centres (sole plane, midway heel to toe).
+    /// World poses of the left and right sole points (the sole plane under the ankle).
     pub feet: [Se3; 2],
     /// The whole-body COM; its z is ignored unless `com_height` is set.
     pub com: Vector3<f64>,
@@ -111,8 +111,9 @@ pub struct WholeBodyIk {
     data: Data,
     settings: IkSettings,
     feet: [usize; 2],
-    /// Sole centre in each foot link's frame.
-    sole_centre: [Vector3<f64>; 2],
+    /// The sole-plane point under the ankle, in each foot link's frame: where env-core's standing
+    /// pose (envs/cylinder_balance/pose.rs) puts a flat sole's contact with the cylinder's top.
+    sole_point: [Vector3<f64>; 2],
     pelvis: usize,
     nominal: Vec<f64>,
     lower: Vec<f64>,
@@ -127,7 +128,7 @@ pub struct WholeBodyIk {
 
 /// log of a rotation as a rotation vector (rad). θ = atan2(|w|, (tr R − 1)/2) from the skew part
 /// w stays accurate near θ = 0, where acos of a trace rounded above 1 would give NaN.
-fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
+pub(super) fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let w = 0.5
         * Vector3::new(
             r[(2, 1)] - r[(1, 2)],
@@ -191,17 +192,13 @@ impl WholeBodyIk {
         };
         let feet = [link(FEET_LINKS[0])?, link(FEET_LINKS[1])?];
         let pelvis = link("pelvis")?;
-        let mut sole_centre = [Vector3::zeros(); 2];
-        for (c, &f) in sole_centre.iter_mut().zip(&feet) {
+        let mut sole_point = [Vector3::zeros(); 2];
+        for (c, &f) in sole_point.iter_mut().zip(&feet) {
             let sole = robot.sole(f).ok_or_else(|| IkError::InvalidValue {
                 name: "robot",
                 reason: format!("foot link {} has no sole box", robot.links[f].name),
             })?;
-            *c = Vector3::new(
-                0.5 * (sole.ankle_to_toe - sole.ankle_to_heel),
-                0.0,
-                -sole.ankle_height,
-            );
+            *c = Vector3::new(0.0, 0.0, -sole.ankle_height);
         }
         let nj = robot.joints.len();
         let lower = robot.joints.iter().map(|j| j.limits.lower).collect();
@@ -213,7 +210,7 @@ impl WholeBodyIk {
             data: Data::new(robot),
             settings,
             feet,
-            sole_centre,
+            sole_point,
             pelvis,
             q: nominal.clone(),
             q_next: nominal.clone(),
@@ -236,11 +233,11 @@ impl WholeBodyIk {
         &self.q
     }
 
-    /// World pose of a foot's sole centre (0 left, 1 right) at `q`.
+    /// World pose of a foot's sole point (0 left, 1 right) at `q`: the foot link's orientation.
     pub fn sole_pose(&mut self, q: &[f64], foot: usize) -> Se3 {
         forward_kinematics(&self.robot, &mut self.data, q);
         let m = link_pose(&self.robot, &self.data, self.feet[foot]);
-        Se3::new(m.rotation, m.act_point(&self.sole_centre[foot]))
+        Se3::new(m.rotation, m.act_point(&self.sole_point[foot]))
     }
 
     /// The COM at `q`.
@@ -275,7 +272,7 @@ impl WholeBodyIk {
     fn task_jacobian(&mut self, com_height: bool) {
         let (robot, data, q) = (&self.robot, &mut self.data, &self.q);
         for f in 0..2 {
-            let jf = jacobian(robot, data, q, self.feet[f], &self.sole_centre[f]);
+            let jf = jacobian(robot, data, q, self.feet[f], &self.sole_point[f]);
             self.j.rows_mut(6 * f, 6).copy_from(jf);
         }
         let jc = com_jacobian(robot, data, q);
@@ -445,13 +442,13 @@ impl WholeBodyIk {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use env_core::model::humanoid::{humanoid, Feet};
     use env_core::rng::Rng;
 
     /// A standing pose with bent knees, away from the straight-knee singularity.
-    fn crouch(robot: &Robot) -> Vec<f64> {
+    pub(crate) fn crouch(robot: &Robot) -> Vec<f64> {
         let mut q = robot.neutral();
         q[2] = 0.9;
         for (j, joint) in robot.joints.iter().enumerate() {

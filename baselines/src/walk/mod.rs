@@ -5,10 +5,12 @@
 
 mod frontal;
 mod ik;
+mod reference;
 mod states;
 mod swing;
 
 pub use frontal::{FrontalPlan, FrontalPlanner, MAX_FRAMES};
 pub use ik::{IkError, IkReport, IkSettings, IkTargets, WholeBodyIk, TASK_ROWS};
+pub use reference::{StaticWalkReference, WalkError, WalkParams, WalkReference};
 pub use states::{Foot, FootPhase, StepMachine, StepSensors, StepThresholds};
 pub use swing::{FootPose, SwingPlan, SwingSegment};

@@ -1,0 +1,439 @@
+//! The static walk's kinematic reference generator (dissertation §3.3, spec §7.1): per control tick
+//! it advances the foot state machine (states a-e) on the sensors it is given, places both feet on
+//! the cylinder, runs the frontal COM planner (3.1)-(3.5) for the lateral COM and COP, and solves the
+//! whole-body IK for the reference joint pose.
+//!
+//! Frame: the IK's world, whose y axis is parallel to the cylinder axis through (0, 0,
+//! `axis_height`), x forward, z up (env-core's cylinder envs put the axis at z = radius). A foot is
+//! placed as in [`SwingPlan`]: by the polar angle β of its sole point from the top and its pitch β.
+//!
+//! One step with S the swing foot and P the support foot (S starts on top, P α behind it):
+//! - a `Roll`: both feet turn with the cylinder, S from β = 0 to α and P from −α to 0, on the
+//!   minimum-jerk profile φ(t) = α s(t / roll_time); φ keeps running into b, so a trigger within
+//!   `roll_tol` of α leaves no jump in the feet;
+//! - b `Shift`: the frontal planner moves the COM toward P's y (the COP follows);
+//! - c-e: S follows its [`SwingPlan`] from β = φ to P's angle − α; when S has landed the planner
+//!   moves the COM back between the feet, which loads S and ends e;
+//! - then S and P swap, so the new S is on top and the new P α behind it.
+//!
+//! The COM is held over the axis (x = 0) and the pelvis upright; its height is left to the IK.
+
+use super::ik::{rotation_log, IkError, IkReport, IkTargets, WholeBodyIk};
+use super::{Foot, FootPhase, FrontalPlanner, StepMachine, StepSensors, StepThresholds, SwingPlan};
+use crate::control::ControlError;
+use env_core::dynamics::STANDARD_GRAVITY;
+use env_core::model::spatial::Se3;
+use nalgebra::{DVector, Matrix3, Rotation3, Vector2, Vector3, Vector4};
+use std::fmt;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum WalkError {
+    Control(ControlError),
+    Ik(IkError),
+}
+
+impl fmt::Display for WalkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            WalkError::Control(e) => e.fmt(f),
+            WalkError::Ik(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for WalkError {}
+
+impl From<ControlError> for WalkError {
+    fn from(e: ControlError) -> Self {
+        WalkError::Control(e)
+    }
+}
+
+impl From<IkError> for WalkError {
+    fn from(e: IkError) -> Self {
+        WalkError::Ik(e)
+    }
+}
+
+/// The step parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkParams {
+    /// Cylinder radius (m) and the height of its axis in the IK's world (m).
+    pub radius: f64,
+    pub axis_height: f64,
+    /// Lateral distance of each foot from the walk's centre line y = 0 (m; left at +y).
+    pub feet_y: f64,
+    /// Duration of the roll of state a (s).
+    pub roll_time: f64,
+    /// Horizon of each frontal plan (s), and its weight w of (3.5).
+    pub shift_time: f64,
+    pub frontal_weight: f64,
+    /// Lift, swing and touchdown durations (s).
+    pub swing_durations: [f64; 3],
+    /// Control tick (s); the frontal planner must be discretized over it.
+    pub dt: f64,
+    /// The state machine's triggers; `alpha` is the roll per step and `lift_height` the clearance.
+    pub thresholds: StepThresholds,
+}
+
+impl Default for WalkParams {
+    fn default() -> Self {
+        WalkParams {
+            radius: 0.254,
+            axis_height: 0.254,
+            feet_y: 0.09,
+            roll_time: 0.6,
+            shift_time: 0.6,
+            frontal_weight: 0.1,
+            swing_durations: [0.3, 0.5, 0.3],
+            dt: 0.005,
+            thresholds: StepThresholds::default(),
+        }
+    }
+}
+
+impl WalkParams {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        self.thresholds.validate()?;
+        for (name, v) in [
+            ("radius", self.radius),
+            ("feet_y", self.feet_y),
+            ("roll_time", self.roll_time),
+            ("shift_time", self.shift_time),
+            ("frontal_weight", self.frontal_weight),
+            ("lift_duration", self.swing_durations[0]),
+            ("swing_duration", self.swing_durations[1]),
+            ("touchdown_duration", self.swing_durations[2]),
+            ("dt", self.dt),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ControlError::InvalidValue {
+                    name,
+                    reason: format!("must be a finite number > 0, got {v}"),
+                });
+            }
+        }
+        if !self.axis_height.is_finite() {
+            return Err(ControlError::NonFinite {
+                name: "axis_height",
+            });
+        }
+        if self.shift_time < self.dt {
+            return Err(ControlError::InvalidValue {
+                name: "shift_time",
+                reason: format!(
+                    "must be at least one tick dt = {}, got {}",
+                    self.dt, self.shift_time
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The reference of one tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WalkReference {
+    /// The reference configuration (robot layout), by IK.
+    pub q: Vec<f64>,
+    pub ik: IkReport,
+    /// Desired COM (x, y from the planners; z the IK pose's) and COP (x, y) in the world.
+    pub com: Vector3<f64>,
+    pub cop: Vector2<f64>,
+    /// Sole-point targets of the left and right foot.
+    pub feet: [Se3; 2],
+    pub phase: FootPhase,
+    pub swing: Foot,
+    /// Completed steps, the cylinder roll of the current step and in all (rad).
+    pub steps: usize,
+    pub step_roll: f64,
+    pub roll: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct StaticWalkReference {
+    params: WalkParams,
+    planner: FrontalPlanner,
+    ik: WholeBodyIk,
+    machine: StepMachine,
+    /// Robot weight m g (N), for the ideal contact forces.
+    weight: f64,
+    /// Time since the step started (a) and since lift-off (c), s.
+    step_time: f64,
+    swing_time: f64,
+    swing: Option<SwingPlan>,
+    /// φ at lift-off: the step's roll.
+    lift_roll: f64,
+    /// Roll of the completed steps (rad).
+    rolled: f64,
+    /// Frontal model state [y, θ, ẏ, θ̇], the COM goal, the plan u* and its next frame.
+    frontal: Vector4<f64>,
+    goal: f64,
+    plan: DVector<f64>,
+    frame: usize,
+    out: WalkReference,
+    /// The IK's warm start (the last reference pose).
+    warm: Vec<f64>,
+}
+
+/// s(τ) of the minimum-jerk profile, as in the swing.
+fn min_jerk(tau: f64) -> f64 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+}
+
+impl StaticWalkReference {
+    /// A walk starting in state a with `first_swing` on top, from the configuration `q0`, the IK
+    /// (holding the robot and nominal pose) and the frontal planner (over `params.dt`).
+    pub fn new(
+        params: WalkParams,
+        planner: FrontalPlanner,
+        mut ik: WholeBodyIk,
+        q0: &[f64],
+        first_swing: Foot,
+    ) -> Result<Self, WalkError> {
+        params.validate()?;
+        if (planner.dt - params.dt).abs() > 1e-12 * params.dt {
+            return Err(ControlError::InvalidValue {
+                name: "planner",
+                reason: format!(
+                    "must be discretized over dt = {} s, got {} s",
+                    params.dt, planner.dt
+                ),
+            }
+            .into());
+        }
+        let machine = StepMachine::new(params.thresholds, first_swing)?;
+        let weight = ik.robot().total_mass() * STANDARD_GRAVITY;
+        let q = ik.q().to_vec();
+        let probe = ik.com(&q);
+        let mut walk = StaticWalkReference {
+            params,
+            planner,
+            ik,
+            machine,
+            weight,
+            step_time: 0.0,
+            swing_time: 0.0,
+            swing: None,
+            lift_roll: 0.0,
+            rolled: 0.0,
+            frontal: Vector4::zeros(),
+            goal: 0.0,
+            plan: DVector::zeros(0),
+            frame: 0,
+            out: WalkReference {
+                q,
+                ik: IkReport {
+                    iterations: 0,
+                    residual: 0.0,
+                },
+                com: probe,
+                cop: Vector2::zeros(),
+                feet: [Se3::identity(); 2],
+                phase: FootPhase::Roll,
+                swing: first_swing,
+                steps: 0,
+                step_roll: 0.0,
+                roll: 0.0,
+            },
+            warm: q0.to_vec(),
+        };
+        walk.solve(q0)?;
+        Ok(walk)
+    }
+
+    pub fn params(&self) -> &WalkParams {
+        &self.params
+    }
+
+    /// The last reference.
+    pub fn reference(&self) -> &WalkReference {
+        &self.out
+    }
+
+    /// Replaces the planner's frontal state [y, θ, ẏ, θ̇] by a measured one (closed-loop use);
+    /// the next plan starts from it.
+    pub fn set_frontal_state(&mut self, x: Vector4<f64>) -> Result<(), WalkError> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite { name: "x" }.into());
+        }
+        self.frontal = x;
+        Ok(())
+    }
+
+    fn foot_y(&self, foot: Foot) -> f64 {
+        match foot {
+            Foot::Left => self.params.feet_y,
+            Foot::Right => -self.params.feet_y,
+        }
+    }
+
+    /// The sole-point pose at polar angle β and height h above the cylinder.
+    fn foot_pose(&self, beta: f64, h: f64, y: f64) -> Se3 {
+        let rho = self.params.radius + h;
+        let (s, c) = beta.sin_cos();
+        Se3::new(
+            Rotation3::from_axis_angle(&Vector3::y_axis(), beta).into_inner(),
+            Vector3::new(rho * s, y, self.params.axis_height + rho * c),
+        )
+    }
+
+    /// φ of the current step.
+    fn step_roll(&self) -> f64 {
+        match self.machine.phase {
+            FootPhase::Roll | FootPhase::Shift => {
+                self.params.thresholds.alpha * min_jerk(self.step_time / self.params.roll_time)
+            }
+            _ => self.lift_roll,
+        }
+    }
+
+    /// S's (β, h) and whether the swing plan has landed.
+    fn swing_polar(&self) -> (f64, f64, bool) {
+        match &self.swing {
+            Some(plan) => {
+                let (_, pose) = plan.at(self.swing_time);
+                let beta = pose.position.x.atan2(pose.position.y);
+                let h = pose.position.norm() - plan.radius;
+                (beta, h, self.swing_time >= plan.duration())
+            }
+            None => (self.step_roll(), 0.0, false),
+        }
+    }
+
+    fn replan(&mut self, goal: f64) -> Result<(), WalkError> {
+        let n = (self.params.shift_time / self.params.dt).round() as usize;
+        // The ramp starts at the reference COM, the last u.
+        let y0 = self.out.com.y;
+        let plan =
+            self.planner
+                .plan_from_com(&self.frontal, y0, goal, n, self.params.frontal_weight)?;
+        self.plan = plan.com;
+        self.frame = 0;
+        self.goal = goal;
+        Ok(())
+    }
+
+    /// Feet targets, the frontal frame and the IK, from the warm start `q0`.
+    fn solve(&mut self, q0: &[f64]) -> Result<(), WalkError> {
+        let alpha = self.params.thresholds.alpha;
+        let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
+        let phi = self.step_roll();
+        let (s_beta, s_h, _) = self.swing_polar();
+        let support = self.foot_pose(phi - alpha, 0.0, self.foot_y(p_foot));
+        let swing = self.foot_pose(s_beta, s_h, self.foot_y(s_foot));
+        let feet = match s_foot {
+            Foot::Left => [swing, support],
+            Foot::Right => [support, swing],
+        };
+        // (3.1): the COP is c x_k under the reference COM u_k.
+        let u = self.plan.get(self.frame).copied().unwrap_or(self.goal);
+        let cop_y = self.frontal[0];
+        self.frontal = self.planner.step(&self.frontal, u);
+        self.frame += 1;
+        let targets = IkTargets {
+            feet,
+            com: Vector3::new(0.0, u, 0.0),
+            com_height: false,
+            pelvis: Matrix3::identity(),
+        };
+        let report = self.ik.solve(q0, &targets)?;
+        self.out.q.copy_from_slice(self.ik.q());
+        let com_z = self.ik.com(&self.out.q).z;
+        self.out.ik = report;
+        self.out.com = Vector3::new(0.0, u, com_z);
+        self.out.cop = Vector2::new(0.0, cop_y);
+        self.out.feet = feet;
+        self.out.phase = self.machine.phase;
+        self.out.swing = s_foot;
+        self.out.steps = self.machine.steps;
+        self.out.step_roll = phi;
+        self.out.roll = self.rolled + phi;
+        Ok(())
+    }
+
+    /// Advances one tick on the `sensors` and returns the new reference.
+    pub fn tick(&mut self, sensors: &StepSensors) -> Result<&WalkReference, WalkError> {
+        let (phase, steps) = (self.machine.phase, self.machine.steps);
+        let lift_roll = self.step_roll();
+        self.step_time += self.params.dt;
+        if self.swing.is_some() {
+            self.swing_time += self.params.dt;
+        }
+        let new = self.machine.update(sensors, self.params.dt);
+        if self.machine.steps != steps {
+            self.rolled += self.lift_roll;
+            self.step_time = 0.0;
+            self.swing = None;
+        } else if new != phase {
+            match new {
+                FootPhase::Shift => self.replan(self.foot_y(self.machine.support()))?,
+                FootPhase::Lift => {
+                    self.lift_roll = lift_roll;
+                    let p = &self.params;
+                    self.swing = Some(SwingPlan::new(
+                        p.radius,
+                        p.thresholds.lift_height,
+                        lift_roll,
+                        lift_roll - p.thresholds.alpha,
+                        p.thresholds.alpha,
+                        p.swing_durations,
+                    )?);
+                    self.swing_time = 0.0;
+                }
+                _ => {}
+            }
+        }
+        // Once S has landed, the COM returns between the feet, loading S (state e's exit).
+        if self.swing_polar().2 && self.goal != 0.0 {
+            self.replan(0.0)?;
+        }
+        self.warm.copy_from_slice(&self.out.q);
+        let warm = std::mem::take(&mut self.warm);
+        let solved = self.solve(&warm);
+        self.warm = warm;
+        solved?;
+        Ok(&self.out)
+    }
+
+    /// The sensors of an ideal kinematic run, from the last reference: the roll and feet as
+    /// commanded, the swing height and target distance of the IK pose, and the normal force on S by
+    /// the lever rule of the COP between the feet (the whole weight on P while S is in the air).
+    pub fn ideal_sensors(&mut self) -> StepSensors {
+        let alpha = self.params.thresholds.alpha;
+        let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
+        let s_idx = if s_foot == Foot::Left { 0 } else { 1 };
+        let s_pose = self.ik.sole_pose(&self.out.q, s_idx);
+        let p_pose = self.ik.sole_pose(&self.out.q, 1 - s_idx);
+        let pose_error = |m: &Se3, t: &Se3| {
+            let dr = rotation_log(&(m.rotation.transpose() * t.rotation));
+            (m.translation - t.translation).amax().max(dr.norm())
+        };
+        // State a's targets: S on top rotated +α, P on top.
+        let s_target = self.foot_pose(alpha, 0.0, self.foot_y(s_foot));
+        let p_target = self.foot_pose(0.0, 0.0, self.foot_y(p_foot));
+        let axis = Vector2::new(0.0, self.params.axis_height);
+        let radial = Vector2::new(s_pose.translation.x, s_pose.translation.z) - axis;
+        let height = radial.norm() - self.params.radius;
+        let (_, s_h, _) = self.swing_polar();
+        let swing_force = if s_h <= 1e-9 {
+            let (ys, yp) = (self.foot_y(s_foot), self.foot_y(p_foot));
+            self.weight * ((self.out.cop.y - yp) / (ys - yp)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let touchdown_x = self.params.radius * (self.lift_roll - 2.0 * alpha).sin();
+        StepSensors {
+            roll: self.out.step_roll,
+            support_pose_error: pose_error(&p_pose, &p_target),
+            swing_pose_error: pose_error(&s_pose, &s_target),
+            swing_force,
+            swing_height: height,
+            swing_target_distance: (s_pose.translation.x - touchdown_x).abs(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,159 @@
+use super::*;
+use crate::control::lqr;
+use crate::walk::ik::tests::crouch;
+use crate::walk::IkSettings;
+use env_core::dynamics::{center_of_mass, forward_kinematics, link_pose, Data};
+use env_core::model::humanoid::{humanoid, Feet, FEET_LINKS};
+use env_core::model::{Robot, BASE_NQ};
+use env_core::sim::models::{Frontal, FrontalParams, PlanarModel};
+use nalgebra::{DMatrix, RowVector4};
+
+fn planner(dt: f64) -> FrontalPlanner {
+    let model = Frontal::new(FrontalParams::default());
+    let (a, b) = model.state_space();
+    // A stiff COP loop, so each shift settles within the step.
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1e4, 1e3, 10.0, 10.0]));
+    let k = lqr(&a, &b, &q, &DMatrix::identity(1, 1)).unwrap().k;
+    let gain = RowVector4::from_iterator(k.iter().copied());
+    FrontalPlanner::new(FrontalParams::default(), &gain, dt).unwrap()
+}
+
+fn walk(robot: &Robot, params: WalkParams) -> Result<StaticWalkReference, WalkError> {
+    let mut q0 = crouch(robot);
+    q0[2] += params.axis_height + params.radius;
+    let ik = WholeBodyIk::new(robot, &q0, IkSettings::default())?;
+    StaticWalkReference::new(params, planner(params.dt), ik, &q0, Foot::Left)
+}
+
+/// World corners of a foot's sole, by env-core's FK.
+fn sole_corners(robot: &Robot, data: &mut Data, q: &[f64], foot: usize) -> [Vector3<f64>; 4] {
+    let link = robot.link_index(FEET_LINKS[foot]).unwrap();
+    forward_kinematics(robot, data, q);
+    let m = link_pose(robot, data, link);
+    robot.sole(link).unwrap().corners.map(|c| m.act_point(&c))
+}
+
+#[test]
+fn ten_kinematic_steps_roll_alpha_each_on_continuous_reachable_references() {
+    let robot = humanoid(Feet::Flat);
+    let params = WalkParams::default();
+    let mut w = walk(&robot, params).unwrap();
+    let mut data = Data::new(&robot);
+    let mut prev = w.reference().clone();
+    let mut step_start_rolls = vec![0.0];
+    let mut single_support_ticks = 0;
+    let mut phases = vec![prev.phase];
+    for _ in 0..20_000 {
+        let sensors = w.ideal_sensors();
+        let r = w.tick(&sensors).unwrap().clone();
+        // Continuity: no joint faster than its URDF velocity limit.
+        for (j, joint) in robot.joints.iter().enumerate() {
+            let rate = (r.q[BASE_NQ + j] - prev.q[BASE_NQ + j]).abs() / params.dt;
+            assert!(
+                rate <= joint.limits.velocity,
+                "{} at {rate} rad/s in {:?} of step {}",
+                joint.name,
+                r.phase,
+                r.steps
+            );
+        }
+        // The feet targets are reached (env-core FK of the sole points, independent of the IK).
+        for (f, link_name) in FEET_LINKS.iter().enumerate() {
+            let link = robot.link_index(link_name).unwrap();
+            forward_kinematics(&robot, &mut data, &r.q);
+            let m = link_pose(&robot, &data, link);
+            let sole = robot.sole(link).unwrap();
+            let p = m.act_point(&Vector3::new(0.0, 0.0, -sole.ankle_height));
+            let dp = (p - r.feet[f].translation).amax();
+            let dr = rotation_log(&(m.rotation.transpose() * r.feet[f].rotation)).amax();
+            assert!(dp <= 1e-9 && dr <= 1e-9, "foot {f}: {dp:e} m, {dr:e} rad");
+        }
+        // Single support (S in the air): the COM stays above P's sole.
+        let s_idx = if r.swing == Foot::Left { 0 } else { 1 };
+        let s_corners = sole_corners(&robot, &mut data, &r.q, s_idx);
+        let s_low = s_corners.iter().map(|c| c.z).fold(f64::INFINITY, f64::min);
+        let airborne = matches!(
+            r.phase,
+            FootPhase::Lift | FootPhase::Swing | FootPhase::TouchDown
+        ) && s_low > params.axis_height + params.radius + 1e-3;
+        if airborne {
+            single_support_ticks += 1;
+            let p = sole_corners(&robot, &mut data, &r.q, 1 - s_idx);
+            let com = center_of_mass(&robot, &mut data, &r.q);
+            let (x0, x1) = p
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
+                    (a.min(c.x), b.max(c.x))
+                });
+            let (y0, y1) = p
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
+                    (a.min(c.y), b.max(c.y))
+                });
+            assert!(
+                com.x > x0 && com.x < x1 && com.y > y0 && com.y < y1,
+                "COM {com} outside [{x0}, {x1}] x [{y0}, {y1}] in step {}",
+                r.steps
+            );
+        }
+        if r.steps > prev.steps {
+            step_start_rolls.push(r.roll);
+        }
+        if phases.last() != Some(&r.phase) {
+            phases.push(r.phase);
+        }
+        prev = r;
+        if prev.steps == 10 {
+            break;
+        }
+    }
+    assert_eq!(prev.steps, 10, "phases: {phases:?}");
+    // Every state in order, every step.
+    let cycle = [
+        FootPhase::Roll,
+        FootPhase::Shift,
+        FootPhase::Lift,
+        FootPhase::Swing,
+        FootPhase::TouchDown,
+    ];
+    assert_eq!(phases.len(), 5 * 10 + 1);
+    for (k, p) in phases.iter().enumerate() {
+        assert_eq!(*p, cycle[k % 5], "state {k}");
+    }
+    // 0.1 rad of cylinder roll per step.
+    for (k, pair) in step_start_rolls.windows(2).enumerate() {
+        let roll = pair[1] - pair[0];
+        assert!((roll - 0.1).abs() < 1e-12, "step {k} rolled {roll}");
+    }
+    assert!(single_support_ticks > 10 * 100, "{single_support_ticks}");
+}
+
+#[test]
+fn bad_parameters_name_the_parameter() {
+    let robot = humanoid(Feet::Flat);
+    for (params, name) in [
+        (
+            WalkParams {
+                roll_time: 0.0,
+                ..WalkParams::default()
+            },
+            "roll_time",
+        ),
+        (
+            WalkParams {
+                feet_y: f64::NAN,
+                ..WalkParams::default()
+            },
+            "feet_y",
+        ),
+    ] {
+        let e = walk(&robot, params).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+    let q0 = crouch(&robot);
+    let ik = WholeBodyIk::new(&robot, &q0, IkSettings::default()).unwrap();
+    let e = StaticWalkReference::new(WalkParams::default(), planner(0.01), ik, &q0, Foot::Left)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("invalid planner:"), "{e}");
+}
