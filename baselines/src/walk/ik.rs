@@ -8,9 +8,9 @@
 //! J⁺e + (I − J⁺J)z as λ → 0. The damping follows the residual, λ² = μ‖e‖² (Yamashita-Fukushima),
 //! so the iteration is Gauss-Newton near a solution and converges quadratically. The posture term is
 //! dropped once the residual is below `polish_below`, so its second-order drift does not hold the
-//! tasks above the tolerance. Joint limits: a joint whose step would leave its range is locked (its
-//! column removed) and the step recomputed, then every joint is clamped (an active-set bounded
-//! least squares). No allocation after construction: the task system has a fixed size and is
+//! tasks above the tolerance. Joint limits: a joint whose step would leave its range is moved
+//! exactly to its bound and locked there (its column's motion moved to the right-hand side), and the
+//! other joints' step recomputed, then every joint is clamped (an active-set bounded least squares). No allocation after construction: the task system has a fixed size and is
 //! solved by a stack Cholesky factorization.
 
 use env_core::dynamics::Data;
@@ -124,6 +124,8 @@ pub struct WholeBodyIk {
     dq: Vec<f64>,
     z: Vec<f64>,
     locked: Vec<bool>,
+    /// The step of each locked joint: to its bound.
+    fixed: Vec<f64>,
 }
 
 /// log of a rotation as a rotation vector (rad). θ = atan2(|w|, (tr R − 1)/2) from the skew part
@@ -221,6 +223,7 @@ impl WholeBodyIk {
             dq: vec![0.0; robot.nv],
             z: vec![0.0; robot.nv],
             locked: vec![false; nj],
+            fixed: vec![0.0; nj],
         })
     }
 
@@ -284,17 +287,19 @@ impl WholeBodyIk {
         self.j.rows_mut(PELVIS_ROW, 3).copy_from(&jp.rows(3, 3));
     }
 
-    /// dq = z + Jᵀ(JJᵀ + λ²I)⁻¹(e − Jz) with the locked joints' columns and z entries removed.
+    /// dq = z + Jᵀ(JJᵀ + λ²I)⁻¹(e − Jz) over the free columns, the locked joints taking their
+    /// fixed steps (the task motion they cause is taken off e).
     fn step(&mut self, e: &SVector<f64, TASK_ROWS>, lambda2: f64, com_height: bool) {
         let nv = self.robot.nv;
         let free = |c: usize, locked: &[bool]| c < BASE_NV || !locked[c - BASE_NV];
         let mut jjt = SMatrix::<f64, TASK_ROWS, TASK_ROWS>::zeros();
         let mut r = *e;
         for c in 0..nv {
+            let col = self.j.column(c);
             if !free(c, &self.locked) {
+                r -= col * self.fixed[c - BASE_NV];
                 continue;
             }
-            let col = self.j.column(c);
             for a in 0..TASK_ROWS {
                 r[a] -= col[a] * self.z[c];
                 for b in 0..=a {
@@ -321,7 +326,7 @@ impl WholeBodyIk {
             self.dq[c] = if free(c, &self.locked) {
                 self.z[c] + self.j.column(c).dot(&y)
             } else {
-                0.0
+                self.fixed[c - BASE_NV]
             };
         }
     }
@@ -398,9 +403,13 @@ impl WholeBodyIk {
                 self.step(&e, lambda2, t.com_height);
                 let mut newly = false;
                 for (j, lock) in self.locked.iter_mut().enumerate() {
-                    let x = self.q[BASE_NQ + j] + self.dq[BASE_NV + j];
+                    let (now, x) = (
+                        self.q[BASE_NQ + j],
+                        self.q[BASE_NQ + j] + self.dq[BASE_NV + j],
+                    );
                     if !*lock && (x > self.upper[j] || x < self.lower[j]) {
                         *lock = true;
+                        self.fixed[j] = x.clamp(self.lower[j], self.upper[j]) - now;
                         newly = true;
                     }
                 }
@@ -543,6 +552,47 @@ pub(super) mod tests {
             }
         }
         assert!(worst_iterations <= 30, "{worst_iterations} iterations");
+    }
+
+    #[test]
+    fn a_posture_beyond_the_limits_stops_at_them_and_the_tasks_are_still_reached() {
+        let robot = humanoid(Feet::Flat);
+        let start = crouch(&robot);
+        // The posture pulls the waist and both hip rolls past their upper limits.
+        let pulled = ["waist_roll", "l_hip_roll", "r_hip_roll"];
+        let mut nominal = start.clone();
+        for (j, joint) in robot.joints.iter().enumerate() {
+            if pulled.contains(&joint.name.as_str()) {
+                nominal[BASE_NQ + j] = joint.limits.upper + 0.5;
+            }
+        }
+        // Full posture gain, so the pull reaches the bounds within one solve.
+        let settings = IkSettings {
+            posture_gain: 1.0,
+            ..IkSettings::default()
+        };
+        let mut ik = WholeBodyIk::new(&robot, &nominal, settings).unwrap();
+        let mut rng = Rng::new(11);
+        let goal = random_pose(&robot, &mut rng);
+        let t = targets_of(&mut ik, &goal, false);
+        ik.solve(&start, &t).unwrap();
+        let q = ik.q().to_vec();
+        let (pos, ang) = task_error(&mut ik, &q, &t);
+        assert!(pos <= 1e-9 && ang <= 1e-9, "{pos:e} m, {ang:e} rad");
+        let mut at_limit = 0;
+        for (j, joint) in robot.joints.iter().enumerate() {
+            let x = q[BASE_NQ + j];
+            assert!(
+                x >= joint.limits.lower && x <= joint.limits.upper,
+                "{}",
+                joint.name
+            );
+            if pulled.contains(&joint.name.as_str()) && joint.limits.upper - x < 1e-12 {
+                at_limit += 1;
+            }
+        }
+        // The active set held at least one pulled joint on its bound.
+        assert!(at_limit >= 1, "{at_limit}");
     }
 
     #[test]
