@@ -397,25 +397,43 @@ impl StaticWalkReference {
         Ok(&self.out)
     }
 
-    /// The sensors of an ideal kinematic run, from the last reference: the roll and feet as
-    /// commanded, the swing height and target distance of the IK pose, and the normal force on S by
-    /// the lever rule of the COP between the feet (the whole weight on P while S is in the air).
-    pub fn ideal_sensors(&mut self) -> StepSensors {
+    /// The machine's sensors from measurements: the sole-point poses of the left and right foot
+    /// (in the IK's world, the cylinder axis at (0, 0, `axis_height`)), the normal force on S (N)
+    /// and the cylinder roll since the step started (rad). Pose errors are from state a's targets
+    /// (S on top rotated +α, P on top); the swing's height and distance from those poses.
+    pub fn sensors_from(&self, soles: &[Se3; 2], swing_force: f64, roll: f64) -> StepSensors {
         let alpha = self.params.thresholds.alpha;
         let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
         let s_idx = if s_foot == Foot::Left { 0 } else { 1 };
-        let s_pose = self.ik.sole_pose(&self.out.q, s_idx);
-        let p_pose = self.ik.sole_pose(&self.out.q, 1 - s_idx);
+        let (s_pose, p_pose) = (&soles[s_idx], &soles[1 - s_idx]);
         let pose_error = |m: &Se3, t: &Se3| {
             let dr = rotation_log(&(m.rotation.transpose() * t.rotation));
             (m.translation - t.translation).amax().max(dr.norm())
         };
-        // State a's targets: S on top rotated +α, P on top.
         let s_target = self.foot_pose(alpha, 0.0, self.foot_y(s_foot));
         let p_target = self.foot_pose(0.0, 0.0, self.foot_y(p_foot));
         let axis = Vector2::new(0.0, self.params.axis_height);
         let radial = Vector2::new(s_pose.translation.x, s_pose.translation.z) - axis;
-        let height = radial.norm() - self.params.radius;
+        let touchdown_x = self.params.radius * (self.lift_roll - 2.0 * alpha).sin();
+        StepSensors {
+            roll,
+            support_pose_error: pose_error(p_pose, &p_target),
+            swing_pose_error: pose_error(s_pose, &s_target),
+            swing_force,
+            swing_height: radial.norm() - self.params.radius,
+            swing_target_distance: (s_pose.translation.x - touchdown_x).abs(),
+        }
+    }
+
+    /// The sensors of an ideal kinematic run, from the last reference: the roll as commanded, the
+    /// feet of the IK pose, and the normal force on S by the lever rule of the COP between the feet
+    /// (the whole weight on P while S is in the air).
+    pub fn ideal_sensors(&mut self) -> StepSensors {
+        let soles = [
+            self.ik.sole_pose(&self.out.q, 0),
+            self.ik.sole_pose(&self.out.q, 1),
+        ];
+        let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
         let (_, s_h, _) = self.swing_polar();
         let swing_force = if s_h <= 1e-9 {
             let (ys, yp) = (self.foot_y(s_foot), self.foot_y(p_foot));
@@ -423,15 +441,7 @@ impl StaticWalkReference {
         } else {
             0.0
         };
-        let touchdown_x = self.params.radius * (self.lift_roll - 2.0 * alpha).sin();
-        StepSensors {
-            roll: self.out.step_roll,
-            support_pose_error: pose_error(&p_pose, &p_target),
-            swing_pose_error: pose_error(&s_pose, &s_target),
-            swing_force,
-            swing_height: height,
-            swing_target_distance: (s_pose.translation.x - touchdown_x).abs(),
-        }
+        self.sensors_from(&soles, swing_force, self.out.step_roll)
     }
 }
 

@@ -157,3 +157,23 @@ fn bad_parameters_name_the_parameter() {
         .to_string();
     assert!(e.starts_with("invalid planner:"), "{e}");
 }
+
+#[test]
+fn a_swing_foot_that_keeps_its_load_is_never_lifted() {
+    // The walk is driven by the sensors, not by a clock: with S loaded it waits in b.
+    let robot = humanoid(Feet::Flat);
+    let mut w = walk(&robot, WalkParams::default()).unwrap();
+    for _ in 0..2000 {
+        let mut sensors = w.ideal_sensors();
+        sensors.swing_force = 300.0;
+        w.tick(&sensors).unwrap();
+    }
+    let r = w.reference().clone();
+    assert_eq!((r.phase, r.steps), (FootPhase::Shift, 0));
+    // S holds its pose on the cylinder, rotated α from the top.
+    let alpha: f64 = 0.1;
+    let s = r.feet[0].translation;
+    let expected = Vector3::new(0.254 * alpha.sin(), 0.09, 0.254 + 0.254 * alpha.cos());
+    assert!((s - expected).amax() < 1e-12, "{s}");
+    assert!((r.step_roll - alpha).abs() < 1e-15);
+}
