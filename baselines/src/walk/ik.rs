@@ -551,7 +551,7 @@ pub(super) mod tests {
                 );
             }
         }
-        assert!(worst_iterations <= 30, "{worst_iterations} iterations");
+        assert!(worst_iterations <= 10, "{worst_iterations} iterations");
     }
 
     #[test]
