@@ -6,14 +6,22 @@ use env_core::dynamics::{forward_kinematics, Data};
 use env_core::model::humanoid::{humanoid, Feet};
 use env_core::model::BASE_NQ;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    // Only this test's thread counts: the harness's threads allocate at any time.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTED.with(|c| c.get()) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -26,6 +34,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn solve_does_not_allocate() {
+    COUNTED.with(|c| c.set(true));
     let robot = humanoid(Feet::Flat);
     let mut nominal = robot.neutral();
     nominal[2] = 0.9;

@@ -297,7 +297,11 @@ impl WholeBodyIk {
         for c in 0..nv {
             let col = self.j.column(c);
             if !free(c, &self.locked) {
-                r -= col * self.fixed[c - BASE_NV];
+                // Row by row: `col * x` on a dynamic column view would allocate.
+                let x = self.fixed[c - BASE_NV];
+                for a in 0..TASK_ROWS {
+                    r[a] -= col[a] * x;
+                }
                 continue;
             }
             for a in 0..TASK_ROWS {
