@@ -368,14 +368,12 @@ impl CylinderBalance {
                 contact_wrench_between(&self.world.physics, body, c, Vector::ZERO, self.world.dt());
             self.contact[side] = w.normal_force;
         }
-        let root = &self.world.physics.bodies[self.humanoid.root_body()];
-        let (v, _) =
-            self.humanoid
-                .point_velocity(&self.world, self.humanoid.root_body(), Vector::ZERO);
+        let base = self.humanoid.base_pose(&self.world);
+        let (v, _) = self.humanoid.base_velocity(&self.world);
         let c = self.cylinder();
         let r = c.rotation();
-        let values = root
-            .translation()
+        let values = base
+            .translation
             .to_array()
             .into_iter()
             .chain(v.to_array())
@@ -414,10 +412,10 @@ impl Env for CylinderBalance {
         let p = self.config.push;
         if p.force != 0.0 && p.duration > 0.0 {
             let (ux, uy) = self.config.push_direction.unit();
-            let com = self.robot.bodies[0].inertia.com;
+            // At the pelvis centre of mass, the root body's origin (see `Humanoid`).
             self.world.add_push(Push {
                 body: self.humanoid.root_body(),
-                local_point: Vector::new(com.x, com.y, com.z),
+                local_point: Vector::ZERO,
                 force: Vector::new(ux, uy, 0.0) * p.force,
                 start: self.push_start,
                 duration: p.duration,

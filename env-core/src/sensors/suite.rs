@@ -202,10 +202,8 @@ impl Sensors {
         rng: &mut Rng,
         out: &mut SensorReadings,
     ) {
-        let root = humanoid.root_body();
-        let pose = *world.physics.bodies[root].position();
-        let r = pose.rotation;
-        let (v, w) = humanoid.point_velocity(world, root, Vector::ZERO);
+        let r = humanoid.base_pose(world).rotation;
+        let (v, w) = humanoid.base_velocity(world);
         let a = match self.previous_velocity {
             Some(prev) => (v - prev) / world.dt(),
             None => Vector::ZERO,

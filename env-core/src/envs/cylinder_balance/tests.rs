@@ -303,7 +303,7 @@ fn hold(
         world.step();
         sensors.read(world, h, &mut rng, &mut r);
         if std::env::var("GETA_DEBUG").is_ok() && k % 500 == 0 {
-            let p = world.physics.bodies[h.root_body()].position();
+            let p = h.base_pose(world);
             let o = r.orientation;
             let tilt = (Rotation::from_xyzw(o[0], o[1], o[2], o[3]) * Vector::Z)
                 .z

@@ -62,10 +62,10 @@ impl FlatGround {
         Ok(FlatGround { world, humanoid })
     }
 
-    /// The state in the robot's layout (`robot.nq`, `robot.nv` values), as the bodies move; see
-    /// [`Humanoid::kinematic_state`].
+    /// The state in the robot's layout (`robot.nq`, `robot.nv` values); see
+    /// [`Humanoid::state`].
     pub fn state(&self, q: &mut [f64], v: &mut [f64]) {
-        self.humanoid.kinematic_state(&self.world, q, v);
+        self.humanoid.state(&self.world, q, v);
     }
 
     /// Moves the robot to state (`q`, `v`); see [`Humanoid::set_state`].
@@ -214,8 +214,54 @@ mod tests {
                 worst = worst.max((moved[k] - expect[k]).abs());
             }
         }
-        // The root's centre-of-mass offset alone would make it ~0.05 m/s (see kinematic_state).
+        // Before the root body frame moved to the pelvis centre of mass, the root's 5.5 cm offset
+        // alone made this ~0.05 m/s (see the `humanoid` module doc).
         assert!(worst < 2e-3, "link velocities off by up to {worst} m/s");
+    }
+
+    /// Rapier integrates a free root's linear DOFs as its body frame origin's velocity; with that
+    /// origin away from the root's centre of mass, the reported base velocity was short by
+    /// ω × (c − o) (0.055 m/s per rad/s of pelvis rate).
+    #[test]
+    fn root_velocity_is_the_urdf_origin_velocity() {
+        let robot = humanoid(Feet::Flat);
+        let (q, mut v) = some_state(&robot, 3);
+        // A fast pelvis turn, so the old defect would be ~0.2 m/s.
+        v[3..6].copy_from_slice(&[2.0, -2.5, 1.5]);
+        let config = FlatGroundConfig {
+            dt: 1e-4,
+            ..FlatGroundConfig::default()
+        };
+        let mut ground = FlatGround::new(&robot, &config, &q).expect("world");
+        ground.set_state(&q, &v).expect("set_state");
+        let n = robot.joints.len();
+        let (mut q0, mut v0) = (vec![0.0; robot.nq], vec![0.0; robot.nv]);
+        let (mut q1, mut v1) = (q0.clone(), v0.clone());
+        let mut worst = 0.0f64;
+        for _ in 0..20 {
+            ground.state(&mut q0, &mut v0);
+            ground.step(&vec![0.0; n], &mut vec![0.0; n]).expect("step");
+            ground.state(&mut q1, &mut v1);
+            let rot = |q: &[f64]| {
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    q[6], q[3], q[4], q[5],
+                ))
+            };
+            // Symplectic Euler moves the poses with the step's final velocity; the base
+            // velocity is in the base frame.
+            let moved = Vector3::new(q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2]) / config.dt;
+            let reported = rot(&q1) * Vector3::new(v1[0], v1[1], v1[2]);
+            let turned = (rot(&q1) * rot(&q0).inverse()).scaled_axis() / config.dt;
+            let w = rot(&q1) * Vector3::new(v1[3], v1[4], v1[5]);
+            worst = worst
+                .max((moved - reported).norm())
+                .max((turned - w).norm());
+        }
+        // O(dt |ω|² |c − o|) from the finite difference: ~1e-5 m/s.
+        assert!(
+            worst < 1e-3,
+            "base velocity off its finite difference by {worst}"
+        );
     }
 
     #[test]

@@ -27,6 +27,15 @@
 //!   URDF's collision primitives (box, sphere, capsule, cylinder) for contacts with the world.
 //! - **Damping**: rapier's default 0.1 per DOF is zeroed; [`HumanoidConfig::joint_damping`] sets an
 //!   optional viscous joint damping (N m s/rad, implicit in rapier's solver) on every joint DOF.
+//! - **Root body frame at the pelvis centre of mass.** Rapier 0.36.1 integrates a free root's
+//!   linear DOFs as the velocity of the root body's frame origin (`MultibodyJoint::integrate`
+//!   adds them to the translation coordinates) while its Jacobians, and so its mass matrix and
+//!   every link velocity, take them as the root's centre-of-mass velocity (the root link gets no
+//!   `shift23`). The two agree only if that origin is the centre of mass, so the root body's frame
+//!   is the URDF pelvis frame moved to the pelvis centre of mass (same axes);
+//!   [`Humanoid::base_pose`], [`Humanoid::state`] and [`Humanoid::set_state`] map back to the
+//!   URDF frame. Non-root links are not affected: their DOFs are joint rates, and their Jacobians
+//!   shift from the parent's centre of mass to the joint and on to their own centre of mass.
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
@@ -110,6 +119,9 @@ pub struct Humanoid {
     upper: Vec<f64>,
     /// Scaled total mass of the simulated robot (kg).
     mass: f64,
+    /// Pose of the URDF root link frame in the root body's frame (a translation by minus the
+    /// pelvis centre of mass, see the module doc).
+    base_in_body: Pose,
 }
 
 fn vec_glam(v: &Vector3<f64>) -> Vector {
@@ -349,6 +361,20 @@ impl Humanoid {
                 colliders: Vec::new(),
             })
             .collect();
+        // The root body's frame sits at the pelvis centre of mass (see the module doc): what was
+        // given in the URDF pelvis frame moves by minus that offset.
+        let base_in_body = Pose::from_translation(-links[0].com);
+        links[0].com = Vector::ZERO;
+        let in_body = |built: usize, pose: Pose| {
+            if built == 0 {
+                base_in_body * pose
+            } else {
+                pose
+            }
+        };
+        for l in links.iter_mut().filter(|l| l.parent == Some(0)) {
+            l.parent_to_joint = base_in_body * l.parent_to_joint;
+        }
         let mut link_frames = Vec::with_capacity(robot.links.len());
         for l in &robot.links {
             let (built, in_host) = host[l.body];
@@ -357,17 +383,18 @@ impl Humanoid {
                 let (shape, local) = collider_shape(&c.shape);
                 links[built].colliders.push(ColliderSpec {
                     shape,
-                    pose: se3_to_pose(&frame.compose(&c.origin)) * local,
+                    pose: in_body(built, se3_to_pose(&frame.compose(&c.origin))) * local,
                     friction: config.friction,
                 });
             }
-            link_frames.push((built, se3_to_pose(&frame)));
+            link_frames.push((built, in_body(built, se3_to_pose(&frame))));
         }
 
-        let root_pose = Pose::from_parts(
+        let base_pose = Pose::from_parts(
             Vector::new(q[0], q[1], q[2]),
             Rotation::from_xyzw(q[3], q[4], q[5], q[6]).normalize(),
         );
+        let root_pose = base_pose * base_in_body.inverse();
         let spec = MultibodySpec { links };
         let built = spec.build(world, root_pose, false)?;
         let root_joint =
@@ -437,6 +464,7 @@ impl Humanoid {
             upper: robot.joints.iter().map(|j| j.limits.upper).collect(),
             limits,
             mass: robot.total_mass() * s,
+            base_in_body,
         };
         humanoid.configure_multibody(world, robot, config)?;
         humanoid.set_joint_positions(world, &q[BASE_NQ..])?;
@@ -566,6 +594,8 @@ impl Humanoid {
         self.mass
     }
 
+    /// The rapier body of the root link; its frame is the URDF root link frame moved to the root's
+    /// centre of mass (see the module doc and [`Humanoid::base_pose`]).
     pub fn root_body(&self) -> RigidBodyHandle {
         self.built.bodies[0]
     }
@@ -681,15 +711,24 @@ impl Humanoid {
         }
     }
 
+    /// World pose of the URDF root link frame (the base of the robot's `q`).
+    pub fn base_pose(&self, world: &World) -> Pose {
+        world.physics.bodies[self.root_body()].position() * self.base_in_body
+    }
+
+    /// World (linear velocity of the URDF root link frame's origin, angular velocity) of the base.
+    pub fn base_velocity(&self, world: &World) -> (Vector, Vector) {
+        self.point_velocity(world, self.root_body(), self.base_in_body.translation)
+    }
+
     /// The full state in the robot's layout (`robot.nq`, `robot.nv` values): base pose of the root
     /// link frame, base velocity of its origin in the base frame, joints.
     pub fn state(&self, world: &World, q: &mut [f64], v: &mut [f64]) {
-        let root = &world.physics.bodies[self.root_body()];
-        let pose = root.position();
+        let pose = self.base_pose(world);
         q[0..3].copy_from_slice(&pose.translation.to_array());
         let r = pose.rotation;
         q[3..7].copy_from_slice(&[r.x, r.y, r.z, r.w]);
-        let (lin, ang) = self.point_velocity(world, self.root_body(), Vector::ZERO);
+        let (lin, ang) = self.base_velocity(world);
         let inv = r.inverse();
         v[0..3].copy_from_slice(&(inv * lin).to_array());
         v[3..6].copy_from_slice(&(inv * ang).to_array());
@@ -697,22 +736,7 @@ impl Humanoid {
         self.joint_state(world, qj, vj);
     }
 
-    /// The state as rapier's integrator moves the robot, in the robot's layout: as
-    /// [`Humanoid::state`] but with the base origin's velocity taken from the free root's linear
-    /// DOFs, which rapier 0.36.1 integrates as the root frame origin's velocity while its
-    /// Jacobians (and so [`Humanoid::state`], [`Humanoid::point_velocity`] and the sensors) read
-    /// them as the root's centre-of-mass velocity. Every Jacobian velocity is thus short by
-    /// `ω × (c_root − o_root)` (measured: 0.055 m/s per rad/s of pelvis rate for the humanoid's
-    /// 5.5 cm pelvis centre-of-mass offset); this state is the one the bodies' poses follow.
-    pub fn kinematic_state(&self, world: &World, q: &mut [f64], v: &mut [f64]) {
-        self.state(world, q, v);
-        let gv = self.multibody(world).generalized_velocity();
-        let r = world.physics.bodies[self.root_body()].rotation().inverse();
-        let lin = r * Vector::new(gv[0], gv[1], gv[2]);
-        v[0..3].copy_from_slice(&lin.to_array());
-    }
-
-    /// Sets the full state in the robot's layout (the inverse of [`Humanoid::kinematic_state`]):
+    /// Sets the full state in the robot's layout (the inverse of [`Humanoid::state`]):
     /// base pose, base twist (origin velocity and angular velocity, both in the base frame) and
     /// joints, by moving the multibody's coordinates there (no integration; contacts refreshed
     /// without a time step). For reference state initialization and controllers' tests.
@@ -747,8 +771,11 @@ impl Humanoid {
             let mb = self.multibody(world);
             let root = mb.link(0).expect("root link").joint;
             let c = root.coords();
+            // The root's coordinates are its body frame's, at the pelvis centre of mass.
+            let body = Pose::from_parts(Vector::new(q[0], q[1], q[2]), rot_glam(&base))
+                * self.base_in_body.inverse();
             for k in 0..3 {
-                disp[k] = q[k] - c[k];
+                disp[k] = body.translation[k] - c[k];
             }
             // A free or spherical joint's rotation moves by exp(disp) * rotation.
             let turn = (base * rot_na(root.joint_rot()).inverse()).scaled_axis();
@@ -769,11 +796,11 @@ impl Humanoid {
             }
         }
         world.displace_multibody(self.root_joint(), &disp)?;
-        // Root: rapier integrates its free DOFs as the origin's velocity and the angular velocity,
-        // world axes (see `kinematic_state`).
+        // Root: its free DOFs are the velocity of the pelvis centre of mass (the root body's
+        // origin) and the angular velocity, world axes.
         let r = rot_glam(&base);
         let w = r * Vector::new(v[3], v[4], v[5]);
-        let lin = r * Vector::new(v[0], v[1], v[2]);
+        let lin = r * Vector::new(v[0], v[1], v[2]) - w.cross(r * self.base_in_body.translation);
         {
             let (mb, _) = world
                 .physics
