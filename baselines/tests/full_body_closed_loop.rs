@@ -2,20 +2,14 @@
 //! the independent reference. It must hold the robot on the free cylinder and recover from the
 //! dissertation's hip pushes (20 N flat, 40 N geta, 100 ms).
 //!
-//! The position-mapping PID (2.30) holds geta feet through the push from the sensors alone. The
-//! torque-controlled cases are ignored while they fail (the 100-seed figures are
-//! evals/eval_full_body_push.py's). Run with
-//! `GETA_DEBUG=1 cargo test -p baselines --test full_body_closed_loop -- --ignored --nocapture` for a
-//! trace every 20 ms: the loop's measured configuration beside rapier's true foot pitch, cylinder
-//! roll and the gaps between the left foot's tooth edges and the cylinder surface.
-//! What it shows today (geta, torque): the front tooth sinks into the cylinder, 4 mm after 20 ms and
-//! 19 mm after 0.15 s, while the back tooth stays within 1-2 mm of the surface, so the foot pitches
-//! 0.1 rad forward on the cylinder though the F/T COP stays between the teeth (0.03-0.09 m ahead of
-//! their midpoint) and the ankle torque is 18 N·m (static) to ~38 N·m per foot. The geta model takes
-//! the feet to be rigid on the cylinder (θ0 = foot inclination), reads the tipping as cylinder roll,
-//! and its LQR answers with a desired COP further forward. Under position control the front tooth
-//! sits 3-5 mm deep at ~0 ankle torque. The foot contact normal force chatters between ~100 and
-//! ~900 N at 2 ms. So the first suspect is the world's tooth-cylinder contact, not the controller.
+//! The position-mapping PID (2.30) holds geta feet through the push from the sensors alone, and
+//! the torque mapping (2.21)-(2.29) does from privileged observations on the torque-control world
+//! (6 solver substeps, 150 Hz contacts: with rapier's default 30 Hz the loaded front geta tooth
+//! sank 19 mm in 0.15 s and the geta model read the tipping as cylinder roll). Flat feet under torque
+//! control are ignored while they fail (the 100-seed figures are evals/eval_full_body_push.py's).
+//! Run with `GETA_DEBUG=1 cargo test -p baselines --test full_body_closed_loop -- --ignored
+//! --nocapture` for a trace every 20 ms: the loop's measured configuration beside rapier's true foot
+//! pitch, cylinder roll and the gaps between the left foot's tooth edges and the cylinder surface.
 
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::env::{ConfigValue, Env};
@@ -146,13 +140,12 @@ fn check(feet: Feet, control: Control, observe: ObserveMode, push: f64) {
 }
 
 #[test]
-#[ignore = "FullBodyBalance does not yet hold the robot on the rapier cylinder (module doc)"]
+#[ignore = "FullBodyBalance does not yet hold flat feet on the rapier cylinder (module doc)"]
 fn flat_feet_recover_from_a_20_newton_push() {
     check(Feet::Flat, Control::Torque, ObserveMode::Privileged, 20.0);
 }
 
 #[test]
-#[ignore = "FullBodyBalance does not yet hold the robot on the rapier cylinder (module doc)"]
 fn geta_feet_recover_from_a_40_newton_push() {
     check(Feet::Geta, Control::Torque, ObserveMode::Privileged, 40.0);
 }

@@ -5,7 +5,7 @@
 
 use baselines::tracking::{Reference, Tracker};
 use env_core::envs::cylinder_balance_pose::standing_pose;
-use env_core::envs::{PHYSICS_DT, SUBSTEPS};
+use env_core::envs::PHYSICS_DT;
 use env_core::model::humanoid::Feet;
 use env_core::model::Robot;
 use env_core::sim::rapier::{contact_wrench, Humanoid, HumanoidConfig, World, WorldConfig};
@@ -41,7 +41,7 @@ impl Sim {
     pub fn new(robot: &Robot, q0: &[f64]) -> Sim {
         let mut world = World::new(&WorldConfig {
             dt: PHYSICS_DT,
-            substeps: SUBSTEPS,
+            substeps: 1,
             cylinder: None,
             ..WorldConfig::default()
         })

@@ -10,20 +10,39 @@
 //! feet side by side along the cylinder axis, in the statically balanced crouch of
 //! [`pose::standing_pose`].
 //!
-//! # Time step
-//! One 2 ms physics step with 1 solver substep per env step (500 Hz control; `frame_skip` physics
-//! steps per env step to change it). Measured (`cylinder_balance_measurements`, release, on the
-//! shared 2-core machine under load, so the absolute figures are pessimistic):
+//! # Time step and contacts
+//! One 2 ms physics step per env step (500 Hz control; `frame_skip` physics steps per env step to
+//! change it). Solver substeps and the softness of every contact (feet on the cylinder, cylinder on
+//! the floor: natural frequency and damping ratio of rapier's contact spring) are kwargs
+//! (`substeps`, `contact_frequency`, `contact_damping_ratio`) whose defaults depend on `control`:
+//! - **torque: 6 substeps, 150 Hz, damping ratio 10.** With rapier's default contacts (1 substep,
+//!   30 Hz, ratio 10) the loaded front geta tooth sinks 1.8 mm in 20 ms and 19 mm in 0.15 s, the foot
+//!   tips about the back tooth, the geta model reads the tilt as cylinder roll and the torque loop
+//!   falls in 0.8 s. Measured with `FullBodyBalance` (geta, 40 N push at 1 s, 6 seeds, 6 s):
+//!   1 substep / 30 Hz 0/6; 4 / 120 Hz 2/6; 4 / 150 Hz 5/6; 6 / 150 Hz 6/6; 8 / 150 Hz 6/6;
+//!   8 / 200 Hz 3/6; 8 / 150 Hz ratio 5 1/6; 4 / 200 Hz ratio 5 0/6; over 20 seeds with the
+//!   push at a random time 6 / 150 Hz held 13/20, 8 / 150 Hz 14/20, 8 / 120 Hz 15/20. Stiffer
+//!   contacts need the substeps: stiffness alone at 1 substep made the loop worse. 6 substeps cost
+//!   3.3x the 1-substep step (3.0 vs 0.9 ms per geta env step, side by side in one Python run on
+//!   the loaded machine; rapier rebuilds the multibody mass matrix every substep).
+//! - **position: 1 substep, 30 Hz, damping ratio 10** (rapier's default for moving bodies). The PD
+//!   servos hold geta feet on these soft contacts (14/20 through a 40 N push over 6 s) and not on
+//!   the stiff ones (1/20 at 6 / 150 Hz).
+//!
+//! Further measurements (`cylinder_balance_measurements`, release, on the shared 2-core machine
+//! under load, so the absolute figures are pessimistic):
 //! - cost: ~240 us per env step with 1 substep, ~440 with 2, ~700 with 4; of a step, rapier takes
 //!   98% (its multibody mass matrix and its LU factorization about two thirds, see the perf
 //!   profile in the report), our torque pairs ~1 us and state + sensors ~6 us;
-//! - stability with 1 substep: a stiff PD posture hold stands 20 s with flat feet on the floor
-//!   (pelvis tilt 6.7e-3 rad, ankle F/T sum = weight to 0.01 N) and with geta feet on a blocked
-//!   cylinder (tilt 4e-3 rad); 2 substeps change nothing measurable. On the free cylinder the same
-//!   hold falls in ~2 s, and without any torque the robot falls in 0.27 s: the pose is a balanced
-//!   but unstable equilibrium, as on the real rig;
-//! - the cylinder alone at 2 ms / 1 substep keeps its energy to 1e-5 of its kinetic energy over
-//!   10 s and a spun cylinder settles at the analytic rolling speed to 2e-5.
+//! - stability with 1 substep and soft contacts: a stiff PD posture hold stands 20 s with flat feet
+//!   on the floor (pelvis tilt 6.7e-3 rad, ankle F/T sum = weight to 0.01 N) and with geta feet on
+//!   a blocked cylinder (tilt 4e-3 rad); on torque control's stiff contacts the same hold creeps on
+//!   the geta teeth (tilt 0.044 rad after 3 s). On the free cylinder the hold falls in ~2 s, and
+//!   without any torque the robot falls in 0.27 s: the pose is a balanced but unstable
+//!   equilibrium, as on the real rig;
+//! - the cylinder alone keeps its energy to 2e-8 (torque defaults) and 7e-4 (position defaults) of
+//!   its kinetic energy over 10 s, and a spun cylinder settles at the analytic rolling speed to
+//!   2e-5 and 2e-4.
 //!
 //! Box colliders (the soles and geta teeth) have their edges rounded by 2 mm: with sharp edges the
 //! geta's tooth contacts on the cylinder chattered and a posture hold crept off within 15 s.
@@ -37,7 +56,10 @@ mod config;
 pub mod pose;
 pub(crate) mod scene;
 
-pub use config::{Control, CylinderBalanceConfig, Observe, PushDirection, PHYSICS_DT, SUBSTEPS};
+pub use config::{
+    Control, CylinderBalanceConfig, Observe, PushDirection, PHYSICS_DT, POSITION_CONTACT,
+    POSITION_SUBSTEPS, TORQUE_CONTACT, TORQUE_SUBSTEPS,
+};
 
 #[cfg(test)]
 mod tests;
@@ -51,9 +73,7 @@ use crate::model::Robot;
 use crate::render::{Scene, View};
 use crate::rng::Rng;
 use crate::sensors::{SensorNoise, SensorReadings, Sensors};
-use crate::sim::rapier::{
-    contact_wrench_between, CylinderConfig, Humanoid, HumanoidConfig, Push, World, WorldConfig,
-};
+use crate::sim::rapier::{contact_wrench_between, Humanoid, HumanoidConfig, Push, World};
 
 /// Entries of the default observation (`observe="sensors"`).
 pub const OBS_SENSORS: usize = 72;
@@ -232,17 +252,7 @@ impl CylinderBalance {
         robot: &Robot,
         q: &[f64],
     ) -> Result<(World, Humanoid), EnvError> {
-        let mut world = World::new(&WorldConfig {
-            dt: PHYSICS_DT,
-            substeps: config.substeps,
-            cylinder: Some(CylinderConfig {
-                radius: config.cylinder_radius,
-                mass: config.cylinder_mass,
-                friction: config.friction,
-                ..CylinderConfig::default()
-            }),
-            ..WorldConfig::default()
-        })?;
+        let mut world = World::new(&config.world())?;
         let humanoid = Humanoid::build(
             &mut world,
             robot,

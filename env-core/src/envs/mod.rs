@@ -16,7 +16,8 @@ pub use cyclic_gait::{
 };
 pub use cylinder_balance::{
     pose as cylinder_balance_pose, Control, CylinderBalance, CylinderBalanceConfig,
-    Observe as CylinderObserve, PushDirection, PHYSICS_DT, SUBSTEPS,
+    Observe as CylinderObserve, PushDirection, PHYSICS_DT, POSITION_CONTACT, POSITION_SUBSTEPS,
+    TORQUE_CONTACT, TORQUE_SUBSTEPS,
 };
 pub use frontal_balance::{FrontalBalance, FrontalConfig};
 pub use mocap_track::{

@@ -16,8 +16,11 @@ class CylinderBalanceEnv(GetaEnv):
     balance by rolling the cylinder under it. The physics is rapier (reduced-coordinate multibody; waist,
     shoulders, hips and ankles as spherical joints whose three URDF angles are Euler angles; joint torques
     applied exactly as torque pairs and clipped to the URDF effort limits; the cylinder contact fix that
-    keeps a rolling cylinder's energy to 1e-5 over 10 s). One 2 ms physics step (1 solver substep) per env
-    step: 500 Hz control (``frame_skip`` steps per env step to change it). The robot starts at rest on top
+    keeps a rolling cylinder's energy to 1e-3 over 10 s). One 2 ms physics step per env step: 500 Hz control
+    (``frame_skip`` steps per env step to change it). Solver substeps and contact softness depend on
+    ``control`` (see the kwargs): the torque loop needs stiff contacts (6 substeps, 150 Hz, damping ratio
+    10; with rapier's default 30 Hz the loaded front geta tooth sinks 19 mm in 0.15 s and the foot tips),
+    the position servos hold only on rapier's default soft ones (1 substep, 30 Hz, ratio 10). The robot starts at rest on top
     of the cylinder, facing +x, feet side by side along the cylinder axis, in a slight crouch whose centre
     of mass is straight above the contact (flat feet: the contact line under the ankles; geta: the two teeth
     straddling the top). It is not statically stable: without control it falls in about 0.3 s.
@@ -100,7 +103,9 @@ class CylinderBalanceEnv(GetaEnv):
     | ``mass_scale`` | 1 | factor on the simulated robot's link masses and inertias (model error; the controller-side model keeps the URDF's) |
     | ``control`` | ``"torque"`` | ``"torque"`` or ``"position"`` |
     | ``frame_skip`` | 1 | 2 ms physics steps per env step |
-    | ``substeps`` | 1 | rapier solver substeps per physics step |
+    | ``substeps`` | 6 (torque), 1 (position) | rapier solver substeps per physics step, an integer >= 1 |
+    | ``contact_frequency`` | 150 (torque), 30 (position) | natural frequency (Hz, > 0) of every contact (feet on the cylinder, cylinder on the floor) |
+    | ``contact_damping_ratio`` | 10 | damping ratio (> 0) of every contact |
     | ``observe`` | ``"sensors"`` | ``"sensors"`` or ``"privileged"`` |
     | ``torque_limit_scale`` | 1 | factor on the effort limits (action scale and clipping) |
     | ``reset_noise_scale`` | 0.005 | uniform noise (rad) on the initial joint angles |

@@ -4,6 +4,7 @@ use crate::env::{require_non_negative, require_positive, ConfigValue, Configure,
 use crate::envs::push::PushConfig;
 use crate::envs::reward::RewardWeights;
 use crate::model::humanoid::Feet;
+use crate::sim::rapier::{ContactSoftness, CylinderConfig, WorldConfig};
 
 /// Joint torques, or joint position targets tracked by PD servos.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,8 +46,16 @@ impl PushDirection {
 
 /// Default physics step (s): one step per env step at 500 Hz.
 pub const PHYSICS_DT: f64 = 0.002;
-/// Default solver substeps (see the env's module docs for the measurements).
-pub const SUBSTEPS: usize = 1;
+/// Default solver substeps and softness of every contact (feet on the cylinder, cylinder on the
+/// floor) under torque control, and under position control (see the env's module docs for the
+/// measurements: the torque loop needs stiff contacts, the servos hold only on soft ones).
+pub const TORQUE_SUBSTEPS: usize = 6;
+pub const TORQUE_CONTACT: ContactSoftness = ContactSoftness {
+    natural_frequency: 150.0,
+    damping_ratio: 10.0,
+};
+pub const POSITION_SUBSTEPS: usize = 1;
+pub const POSITION_CONTACT: ContactSoftness = ContactSoftness::RAPIER_DEFAULT;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct CylinderBalanceConfig {
@@ -64,7 +73,13 @@ pub struct CylinderBalanceConfig {
     pub control: Control,
     /// Physics steps per env step.
     pub frame_skip: usize,
-    pub substeps: usize,
+    /// Solver substeps; `None` for the control mode's default ([`TORQUE_SUBSTEPS`],
+    /// [`POSITION_SUBSTEPS`]).
+    pub substeps: Option<usize>,
+    /// Natural frequency (Hz) and damping ratio of every contact; `None` for the control mode's
+    /// default ([`TORQUE_CONTACT`], [`POSITION_CONTACT`]).
+    pub contact_frequency: Option<f64>,
+    pub contact_damping_ratio: Option<f64>,
     pub observe: Observe,
     /// Factor on the effort limits (action scale and clipping); a huge value tests divergence.
     pub torque_limit_scale: f64,
@@ -93,7 +108,9 @@ impl Default for CylinderBalanceConfig {
             mass_scale: 1.0,
             control: Control::Torque,
             frame_skip: 1,
-            substeps: SUBSTEPS,
+            substeps: None,
+            contact_frequency: None,
+            contact_damping_ratio: None,
             observe: Observe::Sensors,
             torque_limit_scale: 1.0,
             reset_noise_scale: 0.005,
@@ -103,6 +120,46 @@ impl Default for CylinderBalanceConfig {
             foot_off_time: 0.05,
             rewards: RewardWeights::default(),
             feet_weight: 0.5,
+        }
+    }
+}
+
+impl CylinderBalanceConfig {
+    /// Solver substeps per physics step.
+    pub fn substeps(&self) -> usize {
+        self.substeps.unwrap_or(match self.control {
+            Control::Torque => TORQUE_SUBSTEPS,
+            Control::Position => POSITION_SUBSTEPS,
+        })
+    }
+
+    /// Softness of every contact.
+    pub fn contact(&self) -> ContactSoftness {
+        let default = match self.control {
+            Control::Torque => TORQUE_CONTACT,
+            Control::Position => POSITION_CONTACT,
+        };
+        ContactSoftness {
+            natural_frequency: self.contact_frequency.unwrap_or(default.natural_frequency),
+            damping_ratio: self.contact_damping_ratio.unwrap_or(default.damping_ratio),
+        }
+    }
+
+    /// The env's rapier world: the physics step, substeps and contact softness (every contact,
+    /// the floor's included), and the cylinder.
+    pub fn world(&self) -> WorldConfig {
+        WorldConfig {
+            dt: PHYSICS_DT,
+            substeps: self.substeps(),
+            contact_softness: self.contact(),
+            static_contact_softness: self.contact(),
+            cylinder: Some(CylinderConfig {
+                radius: self.cylinder_radius,
+                mass: self.cylinder_mass,
+                friction: self.friction,
+                ..CylinderConfig::default()
+            }),
+            ..WorldConfig::default()
         }
     }
 }
@@ -124,6 +181,8 @@ impl Configure for CylinderBalanceConfig {
         "control",
         "frame_skip",
         "substeps",
+        "contact_frequency",
+        "contact_damping_ratio",
         "observe",
         "torque_limit_scale",
         "reset_noise_scale",
@@ -194,7 +253,9 @@ impl Configure for CylinderBalanceConfig {
                 }
             }
             "frame_skip" => self.frame_skip = super::super::positive_count(key, value)?,
-            "substeps" => self.substeps = super::super::positive_count(key, value)?,
+            "substeps" => self.substeps = Some(super::super::positive_count(key, value)?),
+            "contact_frequency" => self.contact_frequency = Some(value.as_f64(key)?),
+            "contact_damping_ratio" => self.contact_damping_ratio = Some(value.as_f64(key)?),
             "observe" => {
                 self.observe = match value.as_str(key)? {
                     "sensors" => Observe::Sensors,
@@ -235,6 +296,9 @@ impl Configure for CylinderBalanceConfig {
         self.push.validate()?;
         require_non_negative("sensor_noise", self.sensor_noise)?;
         require_positive("mass_scale", self.mass_scale)?;
+        let contact = self.contact();
+        require_positive("contact_frequency", contact.natural_frequency)?;
+        require_positive("contact_damping_ratio", contact.damping_ratio)?;
         require_positive("torque_limit_scale", self.torque_limit_scale)?;
         require_non_negative("reset_noise_scale", self.reset_noise_scale)?;
         require_positive("fall_angle", self.fall_angle)?;

@@ -5,7 +5,7 @@ use super::*;
 use crate::dynamics::{aba, forward_kinematics, link_pose, Data};
 use crate::env::ConfigValue;
 use crate::model::BASE_NV;
-use crate::sim::rapier::{body_kinetic_energy, FloorShape};
+use crate::sim::rapier::{body_kinetic_energy, CylinderConfig, FloorShape, WorldConfig};
 
 fn kw(pairs: &[(&str, ConfigValue)]) -> Vec<(String, ConfigValue)> {
     pairs
@@ -202,18 +202,27 @@ fn one_step_under_joint_torques_matches_our_articulated_body_algorithm() {
 
 #[test]
 fn the_cylinder_alone_keeps_its_energy_and_rolls_at_the_analytic_speed_at_the_env_step() {
-    let config = WorldConfig {
-        dt: PHYSICS_DT,
-        substeps: SUBSTEPS,
-        floor: crate::sim::rapier::FloorConfig {
-            shape: FloorShape::HalfSpace,
-            friction: 1.0,
-        },
-        ..WorldConfig::default()
-    };
+    // The world of each control mode's default substeps and contact softness.
+    for control in [Control::Torque, Control::Position] {
+        let env = CylinderBalanceConfig {
+            control,
+            ..CylinderBalanceConfig::default()
+        };
+        let config = WorldConfig {
+            floor: crate::sim::rapier::FloorConfig {
+                shape: FloorShape::HalfSpace,
+                friction: 1.0,
+            },
+            ..env.world()
+        };
+        cylinder_energy_and_rolling_speed(&config);
+    }
+}
+
+fn cylinder_energy_and_rolling_speed(config: &WorldConfig) {
     let r = 0.254;
     // Free rolling at 1 m/s for 10 s.
-    let mut world = World::new(&config).unwrap();
+    let mut world = World::new(config).unwrap();
     let c = world.cylinder().unwrap().body;
     // The contact settles (penetration ~0.1 mm) before the energy reference is taken.
     for _ in 0..50 {
@@ -234,12 +243,13 @@ fn the_cylinder_alone_keeps_its_energy_and_rolls_at_the_analytic_speed_at_the_en
     }
     let drift = (world.mechanical_energy() - e0) / ke0;
     eprintln!(
-        "cylinder at 2 ms / 1 substep: energy drift {drift:.2e} of the kinetic energy in 10 s"
+        "cylinder at {} substeps, {:?}: energy drift {drift:.2e} of the kinetic energy in 10 s",
+        config.substeps, config.contact_softness
     );
     assert!(drift.abs() < 1e-3, "{drift}");
 
     // Spun in place at 6 rad/s: friction brings it to v = w0 r I / (I + m r²) = w0 r / 3.
-    let mut world = World::new(&config).unwrap();
+    let mut world = World::new(config).unwrap();
     let w0 = 6.0;
     world
         .physics
@@ -343,11 +353,17 @@ fn standing_still_the_ankle_sensors_carry_the_weight_and_the_imu_reads_plus_g() 
     for feet in [Feet::Flat, Feet::Geta] {
         let robot = humanoid(feet);
         let mut q = pose::standing_pose(&robot, feet, 0.254).unwrap();
+        // The PD servos' world (position control's contacts): at rest there. Under torque
+        // control's stiffer contacts this stiff hold creeps on the geta teeth (tilt 0.044 rad
+        // after 3 s), see the module doc.
+        let servo_world = CylinderBalanceConfig {
+            control: Control::Position,
+            ..CylinderBalanceConfig::default()
+        }
+        .world();
         let mut world = World::new(&WorldConfig {
-            dt: PHYSICS_DT,
-            substeps: SUBSTEPS,
             cylinder: (feet == Feet::Geta).then(CylinderConfig::default),
-            ..WorldConfig::default()
+            ..servo_world
         })
         .unwrap();
         if feet == Feet::Flat {
@@ -528,6 +544,17 @@ fn bad_kwargs_name_the_parameter() {
         ("control", ConfigValue::Str("velocity".into()), "control"),
         ("observe", ConfigValue::Str("all".into()), "observe"),
         ("frame_skip", ConfigValue::Int(0), "frame_skip"),
+        ("substeps", ConfigValue::Int(0), "substeps"),
+        (
+            "contact_frequency",
+            ConfigValue::Float(-5.0),
+            "contact_frequency",
+        ),
+        (
+            "contact_damping_ratio",
+            ConfigValue::Float(f64::NAN),
+            "contact_damping_ratio",
+        ),
         ("sensor_noise", ConfigValue::Float(-0.1), "sensor_noise"),
         ("mass_scale", ConfigValue::Float(f64::NAN), "mass_scale"),
         (
@@ -584,10 +611,9 @@ fn cylinder_balance_measurements() {
         let robot = humanoid(feet);
         let mut q = pose::standing_pose(&robot, feet, 0.254).unwrap();
         let mut world = World::new(&WorldConfig {
-            dt: PHYSICS_DT,
             substeps,
             cylinder: (feet == Feet::Geta).then(CylinderConfig::default),
-            ..WorldConfig::default()
+            ..CylinderBalanceConfig::default().world()
         })
         .unwrap();
         if feet == Feet::Flat {

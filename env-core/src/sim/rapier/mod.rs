@@ -39,7 +39,7 @@ pub use humanoid::{
 pub use multibody::{BuiltMultibody, ColliderSpec, JointSpec, LinkSpec, MultibodySpec};
 pub use push::Push;
 pub use world::{
-    body_angular_momentum, body_kinetic_energy, world_inertia, Cylinder, CylinderConfig,
-    CylinderInertia, FloorConfig, FloorShape, World, WorldConfig, DEFAULT_CYLINDER_RADIUS,
-    DEFAULT_DT, DEFAULT_SUBSTEPS,
+    body_angular_momentum, body_kinetic_energy, world_inertia, ContactSoftness, Cylinder,
+    CylinderConfig, CylinderInertia, FloorConfig, FloorShape, World, WorldConfig,
+    DEFAULT_CYLINDER_RADIUS, DEFAULT_DT, DEFAULT_SUBSTEPS,
 };

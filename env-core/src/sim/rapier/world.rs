@@ -21,6 +21,46 @@ pub const DEFAULT_SUBSTEPS: usize = 4;
 /// Cylinder radius of the dissertation's experiments (spec, Ch. 2): 0.254 m.
 pub const DEFAULT_CYLINDER_RADIUS: f64 = 0.254;
 
+/// Softness of rapier's contact constraints: a contact's penetration is corrected like a
+/// spring-damper of this natural frequency and damping ratio (rapier's `SpringCoefficients`).
+/// Stiffer contacts sink less under load; the solver needs substeps to hold them (see
+/// `geta/CylinderBalance-v0`'s module doc for the measurements).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSoftness {
+    /// Natural frequency (Hz).
+    pub natural_frequency: f64,
+    pub damping_ratio: f64,
+}
+
+impl ContactSoftness {
+    /// Rapier's default for contacts between two moving bodies: 30 Hz, damping ratio 10.
+    pub const RAPIER_DEFAULT: ContactSoftness = ContactSoftness {
+        natural_frequency: 30.0,
+        damping_ratio: 10.0,
+    };
+    /// Rapier's default for contacts with a fixed body (the floor): 60 Hz, damping ratio 10.
+    pub const RAPIER_STATIC_DEFAULT: ContactSoftness = ContactSoftness {
+        natural_frequency: 60.0,
+        damping_ratio: 10.0,
+    };
+
+    /// Checks both coefficients, naming them after `field`.
+    pub fn validate(&self, field: &str) -> Result<(), EnvError> {
+        require_positive(
+            &format!("{field}.natural_frequency"),
+            self.natural_frequency,
+        )?;
+        require_positive(&format!("{field}.damping_ratio"), self.damping_ratio)
+    }
+
+    fn rapier(&self) -> SpringCoefficients<f64> {
+        SpringCoefficients {
+            natural_frequency: self.natural_frequency,
+            damping_ratio: self.damping_ratio,
+        }
+    }
+}
+
 /// The shape of the floor; both have their top surface at z = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FloorShape {
@@ -129,6 +169,10 @@ pub struct WorldConfig {
     pub dt: f64,
     /// Solver substeps per step.
     pub substeps: usize,
+    /// Softness of contacts between two moving bodies (the feet on the cylinder).
+    pub contact_softness: ContactSoftness,
+    /// Softness of contacts with a fixed body (anything on the floor).
+    pub static_contact_softness: ContactSoftness,
     /// Magnitude of gravity (m/s²), along -z.
     pub gravity: f64,
     pub floor: FloorConfig,
@@ -144,6 +188,8 @@ impl Default for WorldConfig {
         Self {
             dt: DEFAULT_DT,
             substeps: DEFAULT_SUBSTEPS,
+            contact_softness: ContactSoftness::RAPIER_DEFAULT,
+            static_contact_softness: ContactSoftness::RAPIER_STATIC_DEFAULT,
             gravity: 9.81,
             floor: FloorConfig::default(),
             cylinder: Some(CylinderConfig::default()),
@@ -167,6 +213,9 @@ impl WorldConfig {
                 format!("must be in 1..=64, got {}", self.substeps),
             ));
         }
+        self.contact_softness.validate("contact_softness")?;
+        self.static_contact_softness
+            .validate("static_contact_softness")?;
         require_non_negative("gravity", self.gravity)?;
         require_non_negative("floor.friction", self.floor.friction)?;
         if let Some(c) = &self.cylinder {
@@ -216,6 +265,8 @@ impl World {
         let p = &mut physics.integration_parameters;
         p.dt = config.dt;
         p.num_solver_iterations = config.substeps;
+        p.contact_softness = config.contact_softness.rapier();
+        p.static_contact_softness = config.static_contact_softness.rapier();
         // Per-point Coulomb friction stores a tangent impulse per contact, which the contact
         // readout needs (the default simplified model keeps one per manifold); multibody
         // contacts use Coulomb whatever this says.
