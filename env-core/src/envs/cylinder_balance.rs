@@ -69,7 +69,7 @@ use rapier3d_f64::prelude::*;
 
 use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, Episode, StepOutcome};
 use crate::model::humanoid::{humanoid, Feet};
-use crate::model::Robot;
+use crate::model::{Robot, BASE_NV};
 use crate::render::{Scene, View};
 use crate::rng::Rng;
 use crate::sensors::{SensorNoise, SensorReadings, Sensors};
@@ -264,6 +264,7 @@ impl CylinderBalance {
             },
             q,
         )?;
+        Self::rest_on_cylinder(&mut world, &humanoid, q)?;
         if config.control == Control::Position {
             // The servos' D term is rapier's implicit joint damping: stable at any gain, and on the
             // true joint velocity (the P term uses the encoder angles).
@@ -275,6 +276,39 @@ impl CylinderBalance {
             humanoid.set_joint_damping(&mut world, &kd)?;
         }
         Ok((world, humanoid))
+    }
+
+    /// Lowers the robot at configuration `q` by the smallest gap between its colliders and the
+    /// cylinder. The standing pose puts the geta teeth's sharp edges on the surface; their 2 mm
+    /// rounding leaves them 0.6 mm above it, a 10 ms fall that hit the cylinder with ~3x the
+    /// robot's weight.
+    fn rest_on_cylinder(world: &mut World, humanoid: &Humanoid, q: &[f64]) -> Result<(), EnvError> {
+        let cylinder = world
+            .cylinder()
+            .expect("the env's world has a cylinder")
+            .body;
+        let physics = &world.physics;
+        let parent = |c: ColliderHandle| physics.colliders.get(c).and_then(|c| c.parent());
+        let gap = physics
+            .narrow_phase
+            .contact_pairs()
+            .filter(|p| {
+                let (a, b) = (parent(p.collider1), parent(p.collider2));
+                let robot = |h: Option<RigidBodyHandle>| {
+                    h.is_some_and(|h| humanoid.built.bodies.contains(&h))
+                };
+                (a == Some(cylinder) && robot(b)) || (b == Some(cylinder) && robot(a))
+            })
+            .flat_map(|p| p.manifolds().iter().flat_map(|m| m.points.iter()))
+            .map(|p| p.dist)
+            .fold(f64::INFINITY, f64::min);
+        if gap > 0.0 && gap.is_finite() {
+            let mut lowered = q.to_vec();
+            lowered[2] -= gap;
+            humanoid.set_state(world, &lowered, &vec![0.0; BASE_NV + humanoid.num_joints()])?;
+            world.refresh();
+        }
+        Ok(())
     }
 
     pub fn config(&self) -> &CylinderBalanceConfig {

@@ -274,6 +274,7 @@ fn cylinder_energy_and_rolling_speed(config: &WorldConfig) {
 struct HoldReadings {
     /// Vertical (world) force of both ankle F/T sensors (N).
     support: f64,
+    /// IMU specific force in world axes (m/s²).
     specific_force: [f64; 3],
     max_rate: f64,
     tilt: f64,
@@ -334,8 +335,13 @@ fn hold(
                     (h.link_pose(world, link).rotation * Vector::new(f[0], f[1], f[2])).z
                 })
                 .sum::<f64>();
+            // In world axes (the IMU's orientation, exact without noise): +g at rest whatever
+            // the pelvis tilt (the geta hold creeps to ~0.01 rad).
+            let o = r.orientation;
+            let f = r.specific_force;
+            let f = Rotation::from_xyzw(o[0], o[1], o[2], o[3]) * Vector::new(f[0], f[1], f[2]);
             for i in 0..3 {
-                out.specific_force[i] += w * r.specific_force[i];
+                out.specific_force[i] += w * f[i];
                 out.max_rate = out.max_rate.max(r.angular_velocity[i].abs());
             }
         }
@@ -379,6 +385,9 @@ fn standing_still_the_ankle_sensors_carry_the_weight_and_the_imu_reads_plus_g() 
                 .set_body_type(RigidBodyType::Fixed, true);
         }
         let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
+        if feet == Feet::Geta {
+            CylinderBalance::rest_on_cylinder(&mut world, &h, &q).unwrap();
+        }
         let links = [
             robot.link_index("l_foot").unwrap(),
             robot.link_index("r_foot").unwrap(),
@@ -673,4 +682,31 @@ fn cylinder_balance_measurements() {
         us(t_world),
         us(t_sense)
     );
+}
+
+/// The build's contacts were those of the colliders at the zero-joint pose (soles 9.5 mm and geta
+/// teeth 27 mm deep in the cylinder) and the geta teeth's rounded edges started 0.6 mm above it:
+/// the first steps kicked the feet with 5.6x (flat) and 2.4x (geta) the robot's weight and then
+/// lost the cylinder for 14-16 ms.
+#[test]
+fn the_robot_starts_resting_on_the_cylinder_without_a_kick() {
+    for feet in ["flat", "geta"] {
+        let mut env = CylinderBalance::from_kwargs(&kw(&[
+            ("feet", ConfigValue::Str(feet.into())),
+            ("push_force", ConfigValue::Float(0.0)),
+        ]))
+        .unwrap();
+        env.reset(Some(0)).unwrap();
+        let weight = env.humanoid.mass() * 9.81;
+        let (mut peak, mut lost) = (0.0f64, 0);
+        for _ in 0..20 {
+            env.step(&[0.0; 25]).unwrap();
+            let n = env.contact[0] + env.contact[1];
+            peak = peak.max(n);
+            lost += usize::from(n == 0.0);
+        }
+        eprintln!("{feet}: peak foot normal force {peak:.0} N (weight {weight:.0} N), {lost} steps without contact");
+        assert!(peak < 1.5 * weight, "{feet}: {peak} N");
+        assert!(lost <= 1, "{feet}: {lost} steps off the cylinder");
+    }
 }

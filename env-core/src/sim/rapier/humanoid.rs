@@ -468,6 +468,11 @@ impl Humanoid {
         };
         humanoid.configure_multibody(world, robot, config)?;
         humanoid.set_joint_positions(world, &q[BASE_NQ..])?;
+        // The contacts found so far are those of the colliders at the build's zero-joint pose
+        // (straight legs: the soles 9.5 mm, the geta teeth 27 mm into the cylinder), which kicked
+        // the first step with ~5x the robot's weight: collide them where the bodies now are.
+        humanoid.sync_colliders(world);
+        world.refresh();
         Ok(humanoid)
     }
 
