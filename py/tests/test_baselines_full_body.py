@@ -5,10 +5,10 @@ here it closes the loop on the env: it holds the robot on the free cylinder and 
 dissertation's hip pushes (20 N flat, 40 N geta, 100 ms), a batch acts as the single envs do, and bad
 input raises. The 100-seed figures are evals/eval_full_body_push.py's.
 
-The position-mapping PID (2.30) holds geta feet through the push. The torque-controlled runs are strict
-xfails: the controller does not yet hold the robot on the rapier cylinder with torques
-(baselines/tests/full_body_closed_loop.rs says what a trace shows); they flip to failures the day it
-does, so the marks must then go.
+The position-mapping PID (2.30) and the torque mapping (2.21)-(2.29) hold geta feet through the push.
+The other torque-controlled runs are strict xfails: the controller does not yet hold flat feet on the
+rapier cylinder (baselines/tests/full_body_closed_loop.rs says what a trace shows); they flip to
+failures the day it does, so the marks must then go.
 """
 
 import gymnasium as gym
@@ -58,8 +58,7 @@ def run_batch(num_envs: int, seconds: float, seed: int = 0, **kwargs):
     return survived, tilt, late_speed
 
 
-@NOT_YET
-@pytest.mark.parametrize(("feet", "force"), [("flat", 20.0), ("geta", 40.0)])
+@pytest.mark.parametrize(("feet", "force"), [pytest.param("flat", 20.0, marks=NOT_YET), ("geta", 40.0)])
 def test_recovers_from_the_papers_hip_push(feet, force):
     survived, tilt, late_speed = run_batch(2, 4.0, feet=feet, push_force=force, push_time=1.0)
     assert survived.all(), f"{feet} {force} N: survived {survived}, max tilt {tilt}"

@@ -21,13 +21,15 @@
 //!   falls in 0.8 s. Measured with `FullBodyBalance` (geta, 40 N push at 1 s, 6 seeds, 6 s):
 //!   1 substep / 30 Hz 0/6; 4 / 120 Hz 2/6; 4 / 150 Hz 5/6; 6 / 150 Hz 6/6; 8 / 150 Hz 6/6;
 //!   8 / 200 Hz 3/6; 8 / 150 Hz ratio 5 1/6; 4 / 200 Hz ratio 5 0/6; over 20 seeds with the
-//!   push at a random time 6 / 150 Hz held 13/20, 8 / 150 Hz 14/20, 8 / 120 Hz 15/20. Stiffer
+//!   push at a random time 6 / 150 Hz held 13/20, 8 / 150 Hz 14/20, 8 / 120 Hz 15/20; once the
+//!   robot started resting on the cylinder (no first-step kick, see [`Humanoid::build`]) 6 / 150 Hz
+//!   held 10/10 and 4 / 150 Hz 5/10 (6 s, 40 N at a random time). Stiffer
 //!   contacts need the substeps: stiffness alone at 1 substep made the loop worse. 6 substeps cost
 //!   3.3x the 1-substep step (3.0 vs 0.9 ms per geta env step, side by side in one Python run on
 //!   the loaded machine; rapier rebuilds the multibody mass matrix every substep).
 //! - **position: 1 substep, 30 Hz, damping ratio 10** (rapier's default for moving bodies). The PD
-//!   servos hold geta feet on these soft contacts (14/20 through a 40 N push over 6 s) and not on
-//!   the stiff ones (1/20 at 6 / 150 Hz).
+//!   servos hold geta feet on these soft contacts (14/20 through a 40 N push over 6 s, 10/10 without
+//!   the first-step kick) and not on the stiff ones (1/20 at 6 / 150 Hz, with the kick).
 //!
 //! Further measurements (`cylinder_balance_measurements`, release, on the shared 2-core machine
 //! under load, so the absolute figures are pessimistic):
