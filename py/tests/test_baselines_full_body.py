@@ -21,7 +21,9 @@ from geta.baselines import FullBodyBalance
 ENV = "geta/CylinderBalance-v0"
 NJ = 25
 NOT_YET = pytest.mark.xfail(
-    strict=True, reason="FullBodyBalance does not yet hold the robot on the rapier cylinder (torque control)"
+    strict=True,
+    reason="not yet under torque control: flat feet fall, geta's cylinder keeps rocking above 0.01 rad/s, "
+    "sensor noise topples it",
 )
 
 
