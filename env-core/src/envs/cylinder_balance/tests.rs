@@ -5,7 +5,7 @@ use super::*;
 use crate::dynamics::{aba, forward_kinematics, link_pose, Data};
 use crate::env::ConfigValue;
 use crate::model::BASE_NV;
-use crate::sim::rapier::{body_kinetic_energy, FloorShape};
+use crate::sim::rapier::{body_kinetic_energy, CylinderConfig, FloorShape, WorldConfig};
 
 fn kw(pairs: &[(&str, ConfigValue)]) -> Vec<(String, ConfigValue)> {
     pairs
@@ -202,18 +202,27 @@ fn one_step_under_joint_torques_matches_our_articulated_body_algorithm() {
 
 #[test]
 fn the_cylinder_alone_keeps_its_energy_and_rolls_at_the_analytic_speed_at_the_env_step() {
-    let config = WorldConfig {
-        dt: PHYSICS_DT,
-        substeps: SUBSTEPS,
-        floor: crate::sim::rapier::FloorConfig {
-            shape: FloorShape::HalfSpace,
-            friction: 1.0,
-        },
-        ..WorldConfig::default()
-    };
+    // The world of each control mode's default substeps and contact softness.
+    for control in [Control::Torque, Control::Position] {
+        let env = CylinderBalanceConfig {
+            control,
+            ..CylinderBalanceConfig::default()
+        };
+        let config = WorldConfig {
+            floor: crate::sim::rapier::FloorConfig {
+                shape: FloorShape::HalfSpace,
+                friction: 1.0,
+            },
+            ..env.world()
+        };
+        cylinder_energy_and_rolling_speed(&config);
+    }
+}
+
+fn cylinder_energy_and_rolling_speed(config: &WorldConfig) {
     let r = 0.254;
     // Free rolling at 1 m/s for 10 s.
-    let mut world = World::new(&config).unwrap();
+    let mut world = World::new(config).unwrap();
     let c = world.cylinder().unwrap().body;
     // The contact settles (penetration ~0.1 mm) before the energy reference is taken.
     for _ in 0..50 {
@@ -234,12 +243,13 @@ fn the_cylinder_alone_keeps_its_energy_and_rolls_at_the_analytic_speed_at_the_en
     }
     let drift = (world.mechanical_energy() - e0) / ke0;
     eprintln!(
-        "cylinder at 2 ms / 1 substep: energy drift {drift:.2e} of the kinetic energy in 10 s"
+        "cylinder at {} substeps, {:?}: energy drift {drift:.2e} of the kinetic energy in 10 s",
+        config.substeps, config.contact_softness
     );
     assert!(drift.abs() < 1e-3, "{drift}");
 
     // Spun in place at 6 rad/s: friction brings it to v = w0 r I / (I + m r²) = w0 r / 3.
-    let mut world = World::new(&config).unwrap();
+    let mut world = World::new(config).unwrap();
     let w0 = 6.0;
     world
         .physics
@@ -264,6 +274,7 @@ fn the_cylinder_alone_keeps_its_energy_and_rolls_at_the_analytic_speed_at_the_en
 struct HoldReadings {
     /// Vertical (world) force of both ankle F/T sensors (N).
     support: f64,
+    /// IMU specific force in world axes (m/s²).
     specific_force: [f64; 3],
     max_rate: f64,
     tilt: f64,
@@ -303,7 +314,7 @@ fn hold(
         world.step();
         sensors.read(world, h, &mut rng, &mut r);
         if std::env::var("GETA_DEBUG").is_ok() && k % 500 == 0 {
-            let p = world.physics.bodies[h.root_body()].position();
+            let p = h.base_pose(world);
             let o = r.orientation;
             let tilt = (Rotation::from_xyzw(o[0], o[1], o[2], o[3]) * Vector::Z)
                 .z
@@ -324,8 +335,13 @@ fn hold(
                     (h.link_pose(world, link).rotation * Vector::new(f[0], f[1], f[2])).z
                 })
                 .sum::<f64>();
+            // In world axes (the IMU's orientation, exact without noise): +g at rest whatever
+            // the pelvis tilt (the geta hold creeps to ~0.01 rad).
+            let o = r.orientation;
+            let f = r.specific_force;
+            let f = Rotation::from_xyzw(o[0], o[1], o[2], o[3]) * Vector::new(f[0], f[1], f[2]);
             for i in 0..3 {
-                out.specific_force[i] += w * r.specific_force[i];
+                out.specific_force[i] += w * f[i];
                 out.max_rate = out.max_rate.max(r.angular_velocity[i].abs());
             }
         }
@@ -343,11 +359,17 @@ fn standing_still_the_ankle_sensors_carry_the_weight_and_the_imu_reads_plus_g() 
     for feet in [Feet::Flat, Feet::Geta] {
         let robot = humanoid(feet);
         let mut q = pose::standing_pose(&robot, feet, 0.254).unwrap();
+        // The PD servos' world (position control's contacts): at rest there. Under torque
+        // control's stiffer contacts this stiff hold creeps on the geta teeth (tilt 0.044 rad
+        // after 3 s), see the module doc.
+        let servo_world = CylinderBalanceConfig {
+            control: Control::Position,
+            ..CylinderBalanceConfig::default()
+        }
+        .world();
         let mut world = World::new(&WorldConfig {
-            dt: PHYSICS_DT,
-            substeps: SUBSTEPS,
             cylinder: (feet == Feet::Geta).then(CylinderConfig::default),
-            ..WorldConfig::default()
+            ..servo_world
         })
         .unwrap();
         if feet == Feet::Flat {
@@ -363,6 +385,9 @@ fn standing_still_the_ankle_sensors_carry_the_weight_and_the_imu_reads_plus_g() 
                 .set_body_type(RigidBodyType::Fixed, true);
         }
         let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
+        if feet == Feet::Geta {
+            CylinderBalance::rest_on_cylinder(&mut world, &h, &q).unwrap();
+        }
         let links = [
             robot.link_index("l_foot").unwrap(),
             robot.link_index("r_foot").unwrap(),
@@ -528,6 +553,17 @@ fn bad_kwargs_name_the_parameter() {
         ("control", ConfigValue::Str("velocity".into()), "control"),
         ("observe", ConfigValue::Str("all".into()), "observe"),
         ("frame_skip", ConfigValue::Int(0), "frame_skip"),
+        ("substeps", ConfigValue::Int(0), "substeps"),
+        (
+            "contact_frequency",
+            ConfigValue::Float(-5.0),
+            "contact_frequency",
+        ),
+        (
+            "contact_damping_ratio",
+            ConfigValue::Float(f64::NAN),
+            "contact_damping_ratio",
+        ),
         ("sensor_noise", ConfigValue::Float(-0.1), "sensor_noise"),
         ("mass_scale", ConfigValue::Float(f64::NAN), "mass_scale"),
         (
@@ -584,10 +620,9 @@ fn cylinder_balance_measurements() {
         let robot = humanoid(feet);
         let mut q = pose::standing_pose(&robot, feet, 0.254).unwrap();
         let mut world = World::new(&WorldConfig {
-            dt: PHYSICS_DT,
             substeps,
             cylinder: (feet == Feet::Geta).then(CylinderConfig::default),
-            ..WorldConfig::default()
+            ..CylinderBalanceConfig::default().world()
         })
         .unwrap();
         if feet == Feet::Flat {
@@ -647,4 +682,31 @@ fn cylinder_balance_measurements() {
         us(t_world),
         us(t_sense)
     );
+}
+
+/// The build's contacts were those of the colliders at the zero-joint pose (soles 9.5 mm and geta
+/// teeth 27 mm deep in the cylinder) and the geta teeth's rounded edges started 0.6 mm above it:
+/// the first steps kicked the feet with 5.6x (flat) and 2.4x (geta) the robot's weight and then
+/// lost the cylinder for 14-16 ms.
+#[test]
+fn the_robot_starts_resting_on_the_cylinder_without_a_kick() {
+    for feet in ["flat", "geta"] {
+        let mut env = CylinderBalance::from_kwargs(&kw(&[
+            ("feet", ConfigValue::Str(feet.into())),
+            ("push_force", ConfigValue::Float(0.0)),
+        ]))
+        .unwrap();
+        env.reset(Some(0)).unwrap();
+        let weight = env.humanoid.mass() * 9.81;
+        let (mut peak, mut lost) = (0.0f64, 0);
+        for _ in 0..20 {
+            env.step(&[0.0; 25]).unwrap();
+            let n = env.contact[0] + env.contact[1];
+            peak = peak.max(n);
+            lost += usize::from(n == 0.0);
+        }
+        eprintln!("{feet}: peak foot normal force {peak:.0} N (weight {weight:.0} N), {lost} steps without contact");
+        assert!(peak < 1.5 * weight, "{feet}: {peak} N");
+        assert!(lost <= 1, "{feet}: {lost} steps off the cylinder");
+    }
 }
