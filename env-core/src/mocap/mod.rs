@@ -19,6 +19,7 @@ mod motion;
 pub mod quat;
 pub mod retarget;
 mod skeleton;
+mod smooth;
 
 use std::path::Path;
 

@@ -39,15 +39,21 @@
 //! x = y = 0. The base is placed so the mean of the [`JointMap::root`] landmarks (points rigid on
 //! the base link, e.g. the hip centres) sits on the scaled mocap mean. Planted feet are then made
 //! level (their orientation keeps only its heading, faded in and out over `flat_feet_time`), and
-//! each frame's base height is shifted so the lowest sole corner of the feet in contact touches
-//! z = 0 (heights of frames without contact are interpolated between neighbouring contacts).
-//! Before all this the mocap's planted feet are held still by [`Motion::correct_feet`].
+//! each frame in which the mocap has a foot down is shifted so the lowest sole corner of either
+//! foot touches z = 0 (heights of the other frames are interpolated between them, and raised
+//! where a sole would sink). Before all this the mocap's planted feet are held still by
+//! [`Motion::correct_feet`]. The reference's contact states are then those of the robot's own
+//! soles (`sole_contacts`): which corners are within 2 cm of the floor and slower than 1 m/s.
 //!
 //! # Derivatives
-//! `v_ref` and `a_ref` are central finite differences of the frames (one-sided at the ends) in the
-//! `v` layout: base linear velocity `R_kᵀ (p_{k+1} − p_{k−1}) / 2Δt` and angular velocity
-//! `log(R_{k−1}ᵀ R_{k+1}) / 2Δt` in the base frame, joint rates of the unwrapped angles; `a_ref`
-//! differences `v_ref` entrywise (the base-frame components' rates, as the dynamics uses them).
+//! `v_ref` and `a_ref` are the first two derivatives of a cubic least-squares fit over
+//! `derivative_window` (0.2 s) of frames around each frame (Savitzky-Golay, [`super::smooth`]:
+//! retargeted angles jitter, and central differences made that |a_ref| of 400-870 rad/s²), in the
+//! `v` layout: the base's world position turned into the base frame (`R_kᵀ ṗ`, and `R_kᵀ p̈ − ω × v`
+//! for the rate of those components, as the dynamics uses it), the base's rotation relative to
+//! the frame's own (`log(R_kᵀ R_j)`, whose derivatives at `R_k` are the body angular velocity and
+//! acceleration), and the unwrapped joint angles. Spherical triples take the Euler branch nearest
+//! the previous frame (inside the limits), so an arm raised past the horizontal does not jump.
 //! [`Reference::sample`] interpolates linearly (the base quaternion by slerp).
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
@@ -57,10 +63,11 @@ use super::correction::CorrectionOptions;
 use super::error::MocapError;
 use super::motion::Motion;
 use super::quat;
+use super::smooth;
 use crate::dynamics::{forward_kinematics, Data};
 use crate::model::humanoid::{ANKLE_HEIGHT, ANKLE_TO_TOE};
 use crate::model::{BodyJoint, Robot, BASE_NQ, BASE_NV};
-use crate::sim::rapier::euler_angles;
+use crate::sim::rapier::{euler_angles, euler_rotation};
 
 /// A robot point paired with a mocap joint.
 #[derive(Clone, Debug, PartialEq)]
@@ -244,6 +251,9 @@ pub struct RetargetOptions {
     pub correction: Option<CorrectionOptions>,
     /// Seconds over which a planted foot's levelling fades in and out (default 0.1).
     pub flat_feet_time: f64,
+    /// Width (s) of the Savitzky-Golay window of `v_ref` and `a_ref` ([`super::smooth`]);
+    /// 0 gives central differences (default 0.2).
+    pub derivative_window: f64,
 }
 
 impl Default for RetargetOptions {
@@ -252,6 +262,7 @@ impl Default for RetargetOptions {
             contact: ContactOptions::default(),
             correction: Some(CorrectionOptions::default()),
             flat_feet_time: 0.1,
+            derivative_window: 0.2,
         }
     }
 }
@@ -360,6 +371,122 @@ impl Reference {
     }
 }
 
+/// How close to the floor (m) a sole corner of the retargeted robot must be to touch.
+pub const SOLE_TOUCH_HEIGHT: f64 = 0.02;
+
+/// The fastest (m/s) a touching sole corner may move: a foot pivoting on its ball (a punch's
+/// rear foot) still bears weight, a swing foot skimming the floor (~3 m/s) does not.
+pub const SOLE_TOUCH_SPEED: f64 = 1.0;
+
+/// Contact states of the robot's retargeted soles (`corners`: frames × feet): a corner touches
+/// when it is within [`SOLE_TOUCH_HEIGHT`] of the floor and slower than [`SOLE_TOUCH_SPEED`]
+/// (central differences); 3-4 touching corners make a face, 2 an edge, 1 a point. The tracker
+/// forces these contacts at the robot's actual vertices, so they must be the robot's: the
+/// mocap's own states called a foot rolling on its toes "none" (DeepMimic punch: both feet in the
+/// air) and a foot 2.3 cm above the floor "face" (CMU 05_12).
+fn sole_contacts(corners: &[[Vector3<f64>; 4]], feet: usize, dt: f64) -> Vec<ContactState> {
+    let nf = corners.len() / feet.max(1);
+    let mut states = Vec::with_capacity(corners.len());
+    for k in 0..nf {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(nf.saturating_sub(1)));
+        for f in 0..feet {
+            let touching = (0..4)
+                .filter(|&c| {
+                    let p = corners[k * feet + f][c];
+                    let speed = if a == b {
+                        0.0
+                    } else {
+                        (corners[b * feet + f][c] - corners[a * feet + f][c]).norm()
+                            / (dt * (b - a) as f64)
+                    };
+                    p.z < SOLE_TOUCH_HEIGHT && speed < SOLE_TOUCH_SPEED
+                })
+                .count();
+            states.push(match touching {
+                0 => ContactState::None,
+                1 => ContactState::Point,
+                2 => ContactState::Edge,
+                _ => ContactState::Face,
+            });
+        }
+    }
+    states
+}
+
+/// The Euler angles of `m` about `axes` ([`euler_angles`]) on the better of their two branches,
+/// `(q1, q2, q3)` and `(q1 + π, π − q2, q3 + π)`: inside the joints' limits first, then nearest the
+/// previous frame's angles. The principal branch alone keeps `q2` in [−π/2, π/2], so a shoulder
+/// raised past the vertical (DeepMimic's punch) jumped to the other branch and into the limits.
+fn euler_branch(
+    robot: &Robot,
+    joints: &[usize; 3],
+    axes: &[Vector3<f64>; 3],
+    m: &UnitQuaternion<f64>,
+    last: Option<[f64; 3]>,
+) -> [f64; 3] {
+    use std::f64::consts::{PI, TAU};
+    let wrap = |x: f64| x - TAU * ((x + PI) / TAU).floor();
+    let e = euler_angles(axes, m);
+    let alt = [wrap(e[0] + PI), wrap(PI - e[1]), wrap(e[2] + PI)];
+    let cost = |c: &[f64; 3]| {
+        let mut outside = 0.0;
+        let mut distance = 0.0;
+        for i in 0..3 {
+            let l = robot.joints[joints[i]].limits;
+            let (lo, hi) = (l.lower.min(l.upper), l.upper.max(l.lower));
+            outside += (lo - c[i]).max(0.0) + (c[i] - hi).max(0.0);
+            if let Some(p) = last {
+                distance += wrap(c[i] - p[i]).abs();
+            }
+        }
+        (outside, distance)
+    };
+    // Both branches are the same rotation; the check guards the axes' orthogonality assumption.
+    let same = euler_rotation(axes, &alt).angle_to(m) < 1e-9;
+    let (ce, ca) = (cost(&e), cost(&alt));
+    if same && (ca.0 + 1e-9 < ce.0 || ((ca.0 - ce.0).abs() <= 1e-9 && ca.1 < ce.1)) {
+        alt
+    } else {
+        e
+    }
+}
+
+/// `v_ref`, `a_ref` of the frames `qs` (`nq` each) by cubic fits over `2 half + 1` frames: the
+/// base's world position and its rotation relative to the frame's own (`log(R_kᵀ R_j)`, whose
+/// first two derivatives at `R_k` are the body angular velocity and acceleration), and each
+/// joint angle. The base's linear part is turned into the base frame, `v = R_kᵀ ṗ` and
+/// `a = R_kᵀ p̈ − ω × v` (the rate of the base-frame components, as the dynamics uses it).
+fn derivatives(qs: &[f64], nq: usize, nv: usize, dt: f64, half: usize) -> (Vec<f64>, Vec<f64>) {
+    let nf = qs.len() / nq;
+    let frame = |k: usize| &qs[k * nq..(k + 1) * nq];
+    let mut vs = vec![0.0; nf * nv];
+    let mut acc = vec![0.0; nf * nv];
+    if nf < 2 {
+        return (vs, acc);
+    }
+    // Central differences (half = 0) are the 3-point fit.
+    for (k, w) in smooth::windows(nf, half.max(1), dt).iter().enumerate() {
+        let r = base_rotation(frame(k));
+        let position = |j: usize| Vector3::from_column_slice(&frame(j)[..3]);
+        let turn = |j: usize| quat::log(&(r.inverse() * base_rotation(frame(j))));
+        let omega = w.apply_vec(1, turn);
+        let lin = r.inverse() * w.apply_vec(1, position);
+        let lin_acc = r.inverse() * w.apply_vec(2, position) - omega.cross(&lin);
+        let v = &mut vs[k * nv..(k + 1) * nv];
+        v[..3].copy_from_slice(lin.as_slice());
+        v[3..6].copy_from_slice(omega.as_slice());
+        let a = &mut acc[k * nv..(k + 1) * nv];
+        a[..3].copy_from_slice(lin_acc.as_slice());
+        a[3..6].copy_from_slice(w.apply_vec(2, turn).as_slice());
+        for j in 0..nv - BASE_NV {
+            let angle = |i: usize| frame(i)[BASE_NQ + j];
+            vs[k * nv + BASE_NV + j] = w.apply(1, angle);
+            acc[k * nv + BASE_NV + j] = w.apply(2, angle);
+        }
+    }
+    (vs, acc)
+}
+
 fn base_rotation(q: &[f64]) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
 }
@@ -444,6 +571,12 @@ pub fn retarget(
 ) -> Result<Reference, MocapError> {
     let source = motion.name().to_string();
     let err = |m: String| MocapError::new(&source, None, m);
+    if !(options.derivative_window.is_finite() && options.derivative_window >= 0.0) {
+        return Err(MocapError::argument(
+            "derivative_window",
+            format!("must be >= 0 s, got {}", options.derivative_window),
+        ));
+    }
     if !(options.flat_feet_time.is_finite() && options.flat_feet_time >= 0.0) {
         return Err(MocapError::argument(
             "flat_feet_time",
@@ -685,6 +818,7 @@ pub fn retarget(
     let (nq, nv) = (robot.nq, robot.nv);
     let mut qs = vec![0.0; nf * nq];
     for k in 0..nf {
+        let previous = (k > 0).then(|| qs[(k - 1) * nq..k * nq].to_vec());
         let q = &mut qs[k * nq..(k + 1) * nq];
         q.copy_from_slice(&robot.neutral());
         let p = |i: usize| scaled(k, i);
@@ -743,7 +877,8 @@ pub fn retarget(
                     let l = &robot.links[*link];
                     let body_target = target * rot(&l.placement.rotation).inverse();
                     let m = placement.inverse() * r_parent.inverse() * body_target;
-                    let e = euler_angles(axes, &m);
+                    let last = previous.as_ref().map(|p| joints.map(|j| p[BASE_NQ + j]));
+                    let e = euler_branch(robot, joints, axes, &m, last);
                     for (j, x) in joints.iter().zip(e) {
                         q[BASE_NQ + j] = x;
                     }
@@ -793,22 +928,26 @@ pub fn retarget(
             })
         })
         .collect::<Result<_, _>>()?;
+    // Sole corners of every frame (before the shift), frames × feet.
+    let mut corners: Vec<[Vector3<f64>; 4]> = Vec::with_capacity(nf * feet.len());
     let mut shift: Vec<Option<f64>> = vec![None; nf];
     for (k, sh) in shift.iter_mut().enumerate() {
         let q = &qs[k * nq..(k + 1) * nq];
         forward_kinematics(robot, &mut data, q);
         let mut lowest = f64::INFINITY;
-        for (fi, &(link, f)) in feet.iter().enumerate() {
-            if contacts.state(k, f) == ContactState::None {
-                continue;
-            }
+        for (fi, &(link, _)) in feet.iter().enumerate() {
             let l = &robot.links[link];
             let pose = data.world_from_body[l.body].compose(&l.placement);
-            for c in &soles[fi] {
-                lowest = lowest.min(pose.act_point(c).z);
-            }
+            let world = soles[fi].map(|c| pose.act_point(&c));
+            lowest = world.iter().fold(lowest, |m, c| m.min(c.z));
+            corners.push(world);
         }
-        if lowest.is_finite() {
+        // Either foot's lowest corner: the one in contact may not be the lower (a retargeted
+        // swing foot reached 7 cm into the floor, a "planted" one hovered 2 cm above).
+        if feet
+            .iter()
+            .any(|&(_, f)| contacts.state(k, f) != ContactState::None)
+        {
             *sh = Some(-lowest);
         }
     }
@@ -826,55 +965,29 @@ pub fn retarget(
             (None, Some(&b)) => shift[b].unwrap_or(0.0),
             (None, None) => 0.0,
         };
+        // Interpolated or held heights must not sink a sole into the floor either.
+        let lowest = corners[k * feet.len()..(k + 1) * feet.len()]
+            .iter()
+            .flatten()
+            .fold(f64::INFINITY, |m, c| m.min(c.z));
+        let dz = if lowest.is_finite() {
+            dz.max(-lowest)
+        } else {
+            dz
+        };
         qs[k * nq + 2] += dz;
+        for c in &mut corners[k * feet.len()..(k + 1) * feet.len()] {
+            for p in c.iter_mut() {
+                p.z += dz;
+            }
+        }
     }
 
-    // Finite differences.
+    // Smoothed derivatives (module docs, # Derivatives).
     let dt = motion.frame_time();
-    let nbr = |k: usize| {
-        if nf == 1 {
-            (0, 0)
-        } else {
-            (k.saturating_sub(1), (k + 1).min(nf - 1))
-        }
-    };
-    let mut vs = vec![0.0; nf * nv];
-    for k in 0..nf {
-        let (a, b) = nbr(k);
-        if a == b {
-            continue;
-        }
-        let h = dt * (b - a) as f64;
-        let (qa, qb) = (&qs[a * nq..(a + 1) * nq], &qs[b * nq..(b + 1) * nq]);
-        let r = base_rotation(&qs[k * nq..(k + 1) * nq]);
-        let lin = r.inverse()
-            * (Vector3::from_column_slice(&qb[..3]) - Vector3::from_column_slice(&qa[..3]))
-            / h;
-        let ang = quat::log(&(base_rotation(qa).inverse() * base_rotation(qb))) / h;
-        let v = &mut vs[k * nv..(k + 1) * nv];
-        v[..3].copy_from_slice(lin.as_slice());
-        v[3..6].copy_from_slice(ang.as_slice());
-        for j in 0..robot.joints.len() {
-            v[BASE_NV + j] = (qb[BASE_NQ + j] - qa[BASE_NQ + j]) / h;
-        }
-    }
-    let mut acc = vec![0.0; nf * nv];
-    for k in 0..nf {
-        let (a, b) = nbr(k);
-        if a == b {
-            continue;
-        }
-        let h = dt * (b - a) as f64;
-        for i in 0..nv {
-            acc[k * nv + i] = (vs[b * nv + i] - vs[a * nv + i]) / h;
-        }
-    }
-    let mut states = Vec::with_capacity(nf * feet.len());
-    for k in 0..nf {
-        for &(_, f) in &feet {
-            states.push(contacts.state(k, f));
-        }
-    }
+    let window_half = (options.derivative_window / (2.0 * dt)).round() as usize;
+    let (vs, acc) = derivatives(&qs, nq, nv, dt, window_half);
+    let states = sole_contacts(&corners, feet.len(), dt);
     Ok(Reference {
         name: source.clone(),
         frame_time: dt,
@@ -1065,37 +1178,118 @@ mod tests {
         );
     }
 
+    /// The robot flying (no foot planted) with joint `i` of `moving` at `mid + amp sin(3t + i)`.
+    fn sine_motion(robot: &Robot, moving: &[(&str, f64, f64)], n: usize, dt: f64) -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let mut q = robot.neutral();
+                q[0] = t;
+                q[2] = 1.5;
+                for (i, (name, mid, amp)) in moving.iter().enumerate() {
+                    q[joint(robot, name)] = mid + amp * (3.0 * t + i as f64).sin();
+                }
+                q
+            })
+            .collect()
+    }
+
     #[test]
-    fn velocities_and_accelerations_are_the_derivatives_of_the_reference() {
+    fn velocities_and_accelerations_are_the_analytic_derivatives_of_a_smooth_motion() {
+        // The 0.2 s cubic fit attenuates a 3 rad/s sine's acceleration by ~4% (9 · 0.4 rad/s²
+        // amplitude here); a wrong frame, sign or scale would be off by the whole amplitude.
         let robot = humanoid(Feet::Flat);
-        let motion = crate::mocap::clips::load("deepmimic_walk").unwrap();
-        let r = retarget(
-            &motion,
-            &robot,
-            &JointMap::geta(),
-            &RetargetOptions::default(),
-        )
-        .unwrap();
-        let dt = r.frame_time();
-        let mut integrated = vec![0.0; robot.nq];
-        for k in 1..r.num_frames() - 1 {
-            let (q0, _, _) = r.frame(k - 1);
+        let dt = 1.0 / 60.0;
+        let moving = [
+            ("l_hip_pitch", -0.3, 0.4),
+            ("l_knee_pitch", 0.7, 0.4),
+            ("r_hip_roll", -0.1, 0.15),
+            ("r_knee_pitch", 0.6, 0.3),
+            ("l_shoulder_pitch", -0.3, 0.5),
+            ("l_elbow_pitch", -0.9, 0.3),
+        ];
+        let qs = sine_motion(&robot, &moving, 180, dt);
+        let options = RetargetOptions {
+            correction: None,
+            ..RetargetOptions::default()
+        };
+        let motion = robot_motion(&robot, &qs, dt);
+        let r = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
+        let (mut worst_v, mut worst_a, mut worst_base) = (0.0f64, 0.0f64, 0.0f64);
+        let mut worst_frame = (0, Vec::new(), Vec::new());
+        for k in 0..r.num_frames() {
+            let t = k as f64 * dt;
             let (_, v, a) = r.frame(k);
-            let (q2, v2, _) = r.frame(k + 1);
-            let (_, v0, _) = r.frame(k - 1);
-            // q_{k+1} = q_{k-1} ⊕ 2 dt v_k to second order (the base on SE(3)).
-            robot.integrate(q0, v, 2.0 * dt, &mut integrated);
-            let scale = 2.0 * dt * v.iter().map(|x| x.abs()).fold(0.0, f64::max);
-            for i in BASE_NQ..robot.nq {
-                assert!(
-                    (integrated[i] - q2[i]).abs() < 1e-12 + 1e-9 * scale,
-                    "q[{i}] frame {k}"
-                );
+            for (i, (name, _, amp)) in moving.iter().enumerate() {
+                let iv = joint(&robot, name) - 1;
+                let phase = 3.0 * t + i as f64;
+                worst_v = worst_v.max((v[iv] - 3.0 * amp * phase.cos()).abs());
+                worst_a = worst_a.max((a[iv] + 9.0 * amp * phase.sin()).abs());
             }
-            for i in 0..robot.nv {
-                assert!((a[i] - (v2[i] - v0[i]) / (2.0 * dt)).abs() < 1e-9);
+            // The base flies at 1 m/s along x without turning (its height follows the floor
+            // shift of swinging feet the mocap calls planted, so z is left out).
+            let base = (v[0] - 1.0).abs()
+                + v[1].abs()
+                + [a[0], a[1], v[3], v[4], v[5], a[3], a[4], a[5]]
+                    .iter()
+                    .map(|x| x.abs())
+                    .sum::<f64>();
+            if base > worst_base {
+                worst_base = base;
+                worst_frame = (k, v[..6].to_vec(), a[..6].to_vec());
             }
         }
+        assert!(worst_v < 0.02, "joint rates off by up to {worst_v} rad/s");
+        assert!(
+            worst_a < 0.3,
+            "joint accelerations off by up to {worst_a} rad/s²"
+        );
+        assert!(
+            worst_base < 0.01,
+            "base rates off by up to {worst_base}: {worst_frame:?}"
+        );
+    }
+
+    #[test]
+    fn an_arm_raised_past_the_horizontal_keeps_its_euler_branch() {
+        // The shoulder's roll is the middle Euler axis: past ±π/2 the principal angles put the
+        // pitch π away (into its limit); the branch nearest the previous frame follows the arm.
+        let robot = humanoid(Feet::Flat);
+        let dt = 1.0 / 60.0;
+        let moving = [
+            ("l_shoulder_roll", 1.6, 0.5),
+            ("l_shoulder_pitch", -0.3, 0.2),
+            ("l_elbow_pitch", -1.0, 0.2),
+        ];
+        let qs = sine_motion(&robot, &moving, 120, dt);
+        let options = RetargetOptions {
+            correction: None,
+            ..RetargetOptions::default()
+        };
+        let motion = robot_motion(&robot, &qs, dt);
+        let r = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
+        let (roll, pitch) = (
+            joint(&robot, "l_shoulder_roll"),
+            joint(&robot, "l_shoulder_pitch"),
+        );
+        let mut past = 0;
+        for (k, q) in qs.iter().enumerate() {
+            // Near the lock (roll = π/2) pitch and yaw trade off; compare away from it.
+            if (q[roll] - std::f64::consts::FRAC_PI_2).abs() < 0.15 {
+                continue;
+            }
+            past += usize::from(q[roll] > std::f64::consts::FRAC_PI_2);
+            let (rq, _, _) = r.frame(k);
+            assert!(
+                (rq[pitch] - q[pitch]).abs() < 1e-3 && (rq[roll] - q[roll]).abs() < 1e-3,
+                "frame {k}: pitch {} roll {} for {} {}",
+                rq[pitch],
+                rq[roll],
+                q[pitch],
+                q[roll]
+            );
+        }
+        assert!(past > 20, "only {past} frames past the horizontal");
     }
 
     #[test]
@@ -1125,17 +1319,31 @@ mod tests {
                     let states = r.contacts(k as f64 * r.frame_time());
                     let mut lowest = f64::INFINITY;
                     for (f, &link) in r.feet().iter().enumerate() {
-                        if states[f] == ContactState::None {
-                            continue;
-                        }
                         let pose = link_pose(&robot, &data, link);
-                        for c in robot.sole(link).unwrap().corners {
-                            lowest = lowest.min(pose.act_point(&c).z);
+                        let foot = robot
+                            .sole(link)
+                            .unwrap()
+                            .corners
+                            .iter()
+                            .map(|c| pose.act_point(c).z)
+                            .fold(f64::INFINITY, f64::min);
+                        lowest = lowest.min(foot);
+                        if states[f] != ContactState::None {
+                            assert!(
+                                foot < SOLE_TOUCH_HEIGHT,
+                                "{name} frame {k}: planted at {foot}"
+                            );
+                            planted += 1;
                         }
-                        planted += 1;
                     }
-                    if lowest.is_finite() {
-                        assert!(lowest.abs() < 1e-9, "{name} frame {k}: sole at {lowest}");
+                    // A foot in contact stands on the floor, and neither sinks into it.
+                    if states.iter().any(|&s| s != ContactState::None) {
+                        // Exactly on it where the mocap has a foot down; frames between take
+                        // interpolated heights, raised where a sole would sink.
+                        assert!(
+                            lowest > -1e-9 && lowest < SOLE_TOUCH_HEIGHT,
+                            "{name} frame {k}: lowest sole at {lowest}"
+                        );
                     }
                 }
                 assert!(planted > 0, "{name}: no planted foot");
