@@ -42,8 +42,12 @@
 //! each frame in which the mocap has a foot down is shifted so the lowest sole corner of either
 //! foot touches z = 0 (heights of the other frames are interpolated between them, and raised
 //! where a sole would sink). Before all this the mocap's planted feet are held still by
-//! [`Motion::correct_feet`]. The reference's contact states are then those of the robot's own
-//! soles (`sole_contacts`): which corners are within 2 cm of the floor and slower than 1 m/s.
+//! [`Motion::correct_feet`]. A foot the mocap has planted that still stands above the floor (up
+//! to `foot_reach`, 5 cm: the robot's legs are not the actor's, and DeepMimic's punch stood on
+//! one foot with the other 1.7 cm up) is lowered onto it by its own leg (damped least squares on
+//! the leg's joints, the foot's orientation kept). The reference's contact states are then those
+//! of the robot's own soles (`sole_contacts`): which corners are within 2 cm of the floor and
+//! slower than 1 m/s.
 //!
 //! # Derivatives
 //! `v_ref` and `a_ref` are the first two derivatives of a cubic least-squares fit over
@@ -64,7 +68,7 @@ use super::error::MocapError;
 use super::motion::Motion;
 use super::quat;
 use super::smooth;
-use crate::dynamics::{forward_kinematics, Data};
+use crate::dynamics::{forward_kinematics, jacobian, link_pose, Data};
 use crate::model::humanoid::{ANKLE_HEIGHT, ANKLE_TO_TOE};
 use crate::model::{BodyJoint, Robot, BASE_NQ, BASE_NV};
 use crate::sim::rapier::{euler_angles, euler_rotation};
@@ -254,6 +258,9 @@ pub struct RetargetOptions {
     /// Width (s) of the Savitzky-Golay window of `v_ref` and `a_ref` ([`super::smooth`]);
     /// 0 gives central differences (default 0.2).
     pub derivative_window: f64,
+    /// The farthest (m) a foot the mocap has planted but the robot's leg leaves above the floor
+    /// is lowered onto it by that leg (default 0.05; 0 for none, e.g. for a clip in the air).
+    pub foot_reach: f64,
 }
 
 impl Default for RetargetOptions {
@@ -263,6 +270,7 @@ impl Default for RetargetOptions {
             correction: Some(CorrectionOptions::default()),
             flat_feet_time: 0.1,
             derivative_window: 0.2,
+            foot_reach: 0.05,
         }
     }
 }
@@ -368,6 +376,52 @@ impl Reference {
         let k = if w < 0.5 { i } else { j };
         let nf = self.feet.len();
         &self.contacts[k * nf..(k + 1) * nf]
+    }
+}
+
+/// The bodies from `link`'s body up to (not including) the base.
+fn leg_chain(robot: &Robot, link: usize) -> Vec<usize> {
+    let mut chain = Vec::new();
+    let mut b = robot.links[link].body;
+    while b != 0 {
+        chain.push(b);
+        b = robot.bodies[b].parent.unwrap_or(0);
+    }
+    chain
+}
+
+/// Moves `link` straight down by `drop` (m), its orientation kept, with the joints of the
+/// bodies `chain` (damped least squares, within the limits). Leaves `data` at the result.
+fn lower_link(
+    robot: &Robot,
+    data: &mut Data,
+    q: &mut [f64],
+    link: usize,
+    drop: f64,
+    chain: &[usize],
+) {
+    forward_kinematics(robot, data, q);
+    let start = link_pose(robot, data, link);
+    let goal = start.translation - Vector3::z() * drop;
+    for _ in 0..8 {
+        let pose = link_pose(robot, data, link);
+        let dp = goal - pose.translation;
+        let dr = quat::log(&rot(&(start.rotation * pose.rotation.transpose())));
+        let e = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
+        if e.norm() < 1e-10 {
+            break;
+        }
+        let j = jacobian(robot, data, q, link, &Vector3::zeros());
+        let jl = nalgebra::DMatrix::from_fn(6, chain.len(), |r, c| j[(r, BASE_NV + chain[c] - 1)]);
+        let jjt = &jl * jl.transpose() + nalgebra::DMatrix::identity(6, 6) * 1e-8;
+        let Some(ch) = jjt.cholesky() else { break };
+        let dq = jl.transpose() * ch.solve(&nalgebra::DVector::from_column_slice(e.as_slice()));
+        for (c, &b) in chain.iter().enumerate() {
+            let l = robot.joints[b - 1].limits;
+            let x = &mut q[BASE_NQ + b - 1];
+            *x = (*x + dq[c]).clamp(l.lower.min(l.upper), l.upper.max(l.lower));
+        }
+        forward_kinematics(robot, data, q);
     }
 }
 
@@ -571,6 +625,12 @@ pub fn retarget(
 ) -> Result<Reference, MocapError> {
     let source = motion.name().to_string();
     let err = |m: String| MocapError::new(&source, None, m);
+    if !(options.foot_reach.is_finite() && options.foot_reach >= 0.0) {
+        return Err(MocapError::argument(
+            "foot_reach",
+            format!("must be >= 0 m, got {}", options.foot_reach),
+        ));
+    }
     if !(options.derivative_window.is_finite() && options.derivative_window >= 0.0) {
         return Err(MocapError::argument(
             "derivative_window",
@@ -983,6 +1043,24 @@ pub fn retarget(
         }
     }
 
+    // Planted feet reach the floor (module docs, # Root, scale and floor).
+    for (fi, &(link, f)) in feet.iter().enumerate() {
+        let chain = leg_chain(robot, link);
+        for k in 0..nf {
+            let c = &mut corners[k * feet.len() + fi];
+            let low = c.iter().fold(f64::INFINITY, |m, p| m.min(p.z));
+            if contacts.state(k, f) == ContactState::None
+                || !(low > 0.0 && low < options.foot_reach)
+            {
+                continue;
+            }
+            let q = &mut qs[k * nq..(k + 1) * nq];
+            lower_link(robot, &mut data, q, link, low, &chain);
+            let pose = link_pose(robot, &data, link);
+            *c = soles[fi].map(|p| pose.act_point(&p));
+        }
+    }
+
     // Smoothed derivatives (module docs, # Derivatives).
     let dt = motion.frame_time();
     let window_half = (options.derivative_window / (2.0 * dt)).round() as usize;
@@ -1006,7 +1084,6 @@ pub fn retarget(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::link_pose;
     use crate::mocap::{Joint, JointDof, Skeleton};
     use crate::model::humanoid::{humanoid, Feet, ANKLE_TO_HEEL};
 
@@ -1149,8 +1226,10 @@ mod tests {
             })
             .collect();
         let motion = robot_motion(&robot, &qs, dt);
+        // In the air: no floor for a foot to reach.
         let options = RetargetOptions {
             correction: None,
+            foot_reach: 0.0,
             ..RetargetOptions::default()
         };
         let reference = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
@@ -1209,8 +1288,10 @@ mod tests {
             ("l_elbow_pitch", -0.9, 0.3),
         ];
         let qs = sine_motion(&robot, &moving, 180, dt);
+        // In the air: no floor for a foot to reach.
         let options = RetargetOptions {
             correction: None,
+            foot_reach: 0.0,
             ..RetargetOptions::default()
         };
         let motion = robot_motion(&robot, &qs, dt);
@@ -1262,8 +1343,10 @@ mod tests {
             ("l_elbow_pitch", -1.0, 0.2),
         ];
         let qs = sine_motion(&robot, &moving, 120, dt);
+        // In the air: no floor for a foot to reach.
         let options = RetargetOptions {
             correction: None,
+            foot_reach: 0.0,
             ..RetargetOptions::default()
         };
         let motion = robot_motion(&robot, &qs, dt);
@@ -1339,14 +1422,42 @@ mod tests {
                     // A foot in contact stands on the floor, and neither sinks into it.
                     if states.iter().any(|&s| s != ContactState::None) {
                         // Exactly on it where the mocap has a foot down; frames between take
-                        // interpolated heights, raised where a sole would sink.
+                        // interpolated heights, raised where a sole would sink (to 1 mm, as
+                        // rapier's contacts sink: a foot lowered by its leg against a joint limit
+                        // stops a little off).
                         assert!(
-                            lowest > -1e-9 && lowest < SOLE_TOUCH_HEIGHT,
+                            lowest > -1e-3 && lowest < SOLE_TOUCH_HEIGHT,
                             "{name} frame {k}: lowest sole at {lowest}"
                         );
                     }
                 }
                 assert!(planted > 0, "{name}: no planted foot");
+            }
+        }
+    }
+
+    #[test]
+    fn a_planted_foot_the_robot_cannot_reach_is_lowered_by_its_leg() {
+        // DeepMimic's punch starts on both feet; with the robot's proportions the right sole
+        // hung 1.7 cm above the floor (so the robot started on one foot).
+        let robot = humanoid(Feet::Flat);
+        let motion = crate::mocap::clips::load("deepmimic_punch").unwrap();
+        let r = retarget(
+            &motion,
+            &robot,
+            &JointMap::geta(),
+            &RetargetOptions::default(),
+        )
+        .unwrap();
+        let mut data = Data::new(&robot);
+        let (q, _, _) = r.frame(0);
+        forward_kinematics(&robot, &mut data, q);
+        assert_eq!(r.contacts(0.0), &[ContactState::Face, ContactState::Face]);
+        for &link in r.feet() {
+            let pose = link_pose(&robot, &data, link);
+            for c in robot.sole(link).unwrap().corners {
+                let z = pose.act_point(&c).z;
+                assert!(z.abs() < 1e-3, "{}: corner at {z}", robot.links[link].name);
             }
         }
     }
