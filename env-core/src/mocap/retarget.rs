@@ -45,7 +45,8 @@
 //! [`Motion::correct_feet`]. A foot the mocap has planted that still stands above the floor (up
 //! to `foot_reach`, 5 cm: the robot's legs are not the actor's, and DeepMimic's punch stood on
 //! one foot with the other 1.7 cm up) is lowered onto it by its own leg (damped least squares on
-//! the leg's joints, the foot's orientation kept). The reference's contact states are then those
+//! the leg's joints, the foot's orientation kept; the drop tapers to 0 over `flat_feet_time`
+//! around the planted frames, so the foot does not jump up when it lifts). The reference's contact states are then those
 //! of the robot's own soles (`sole_contacts`): which corners are within 2 cm of the floor and
 //! slower than 1 m/s.
 //!
@@ -1043,19 +1044,35 @@ pub fn retarget(
         }
     }
 
-    // Planted feet reach the floor (module docs, # Root, scale and floor).
+    // Planted feet reach the floor (module docs, # Root, scale and floor), the drop tapered
+    // over `flat_feet_time` on either side so a foot leaving the floor rises smoothly.
+    let taper = (options.flat_feet_time / motion.frame_time()).round() as usize + 1;
     for (fi, &(link, f)) in feet.iter().enumerate() {
         let chain = leg_chain(robot, link);
+        let low = |c: &[Vector3<f64>; 4]| c.iter().fold(f64::INFINITY, |m, p| m.min(p.z));
+        let planted: Vec<f64> = (0..nf)
+            .map(|k| {
+                let h = low(&corners[k * feet.len() + fi]);
+                let reach =
+                    contacts.state(k, f) != ContactState::None && h > 0.0 && h < options.foot_reach;
+                if reach {
+                    h
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         for k in 0..nf {
+            let drop = (k.saturating_sub(taper)..(k + taper + 1).min(nf))
+                .map(|j| planted[j] * (1.0 - k.abs_diff(j) as f64 / taper as f64))
+                .fold(0.0, f64::max);
             let c = &mut corners[k * feet.len() + fi];
-            let low = c.iter().fold(f64::INFINITY, |m, p| m.min(p.z));
-            if contacts.state(k, f) == ContactState::None
-                || !(low > 0.0 && low < options.foot_reach)
-            {
+            let drop = drop.min(low(c));
+            if drop <= 0.0 {
                 continue;
             }
             let q = &mut qs[k * nq..(k + 1) * nq];
-            lower_link(robot, &mut data, q, link, low, &chain);
+            lower_link(robot, &mut data, q, link, drop, &chain);
             let pose = link_pose(robot, &data, link);
             *c = soles[fi].map(|p| pose.act_point(&p));
         }
