@@ -1,13 +1,17 @@
 """The chapter-4 SOCP tracker on shipped clips of ``geta/MocapTrack-v0`` (issue 5).
 
 For each clip, tracked from its first frame to its end or a fall (``geta.baselines.track_clip``, all in
-Rust): how far it got, the RMS joint-angle and root errors, and per foot the RMS difference between the
-optimized contact wrench (step 1's w*) and the simulated one (rapier's floor contact impulses), as a
-fraction of body weight. Writes ``evals/reports/tracking.md`` and ``evals/reports/tracking_wrench.png``
-(the left foot's six wrench components over time, optimized red and simulated blue, like the
-dissertation's Fig. 4.8). Plots are drawn with Pillow (a dependency of imageio, in the test extra).
+Rust), without and with the fall guard of §4.6.4 (blending toward the clip's first frame): how far it
+got, the RMS joint-angle and root errors, and per foot the RMS difference between the optimized contact
+wrench (step 1's w*) and the simulated one (rapier's floor contact impulses), as a fraction of body
+weight. Writes ``evals/reports/tracking.md`` and ``evals/reports/tracking_wrench.png`` (the left foot's
+six wrench components over time, optimized red and simulated blue, like the dissertation's Fig. 4.8).
+Plots are drawn with Pillow (a dependency of imageio, in the test extra).
 
     python evals/eval_tracking.py [--solver algorithm1|clarabel] [--clips cmu_02_05 ...]
+
+The reached times before this rerun (same clips, before the retargeting fixes of issue 5) are kept in
+``BEFORE`` for the report.
 """
 
 from __future__ import annotations
@@ -26,6 +30,41 @@ import geta
 CLIPS = ["cmu_02_05", "cmu_05_12", "deepmimic_punch", "cmu_07_02", "deepmimic_walk"]
 COMPONENTS = ["f_x", "f_y", "f_z", "m_x", "m_y", "m_z"]
 REPORTS = pathlib.Path(__file__).parent / "reports"
+# Reached times (s) of the previous report (evals/reports/tracking.md at f48f8c1), no guard.
+BEFORE = {
+    "cmu_02_05": 1.16,
+    "cmu_05_12": 1.23,
+    "deepmimic_punch": 0.62,
+    "cmu_07_02": 0.27,
+    "deepmimic_walk": 0.95,
+}
+
+
+# Diagnosis of the rerun after issue 5's retargeting fixes, from
+# `cargo run --release -p baselines --example track_diag -- CLIP 25` (per step: pose errors, reference and
+# simulated contacts, optimized vs simulated normal force per foot, step 1's residual, all / m g).
+NOTES = [
+    "Reference fixes (`env-core/src/mocap/retarget.rs`): cubic Savitzky-Golay derivatives over 0.2 s "
+    "(max |a_ref| 874 -> 639 rad/s² on cmu_05_12, 404 -> 86 on cmu_02_05); the Euler branch nearest the "
+    "previous frame (the punch's raised arm had jumped to the shoulder-pitch limit, -3.0 rad); no sole "
+    "below the floor (a swing foot had reached 7 cm into it); contact states from the robot's own soles; a "
+    "planted foot the robot's leg left up to 5 cm above the floor lowered by that leg (the punch started on "
+    "one foot, the other 1.7 cm up). The pelvis root-velocity fix (branch `pelvis`) made the optimized and "
+    "simulated normal forces agree in double support (cmu_02_05 at 0.2 s: 0.459 vs 0.460 m g).",
+    "cmu_02_05 (both feet flat throughout the reference): step 1 unloads one foot in the weight shifts "
+    "(the left foot carries 0 at 0.6-1.0 s and lifts by a few mm); at 1.3-1.5 s the desired wrench's centre "
+    "of pressure leaves the support (residual 0.15-0.6 m g) and the robot rolls over the left sole's edge "
+    "(root angle error 0.03 -> 0.67 rad). The fall guard, blending toward the first frame, holds it longer.",
+    "cmu_05_12: from 0.35 s the reference stands on the left heel edge alone (toes 12 cm up, right foot in "
+    "the air) for 0.8 s; step 1's residual rises from 0.02 to 1.9 m g and the root angle error to 0.59 rad. "
+    "That heel edge is the contact that fails first: optimized 0.5-0.9 m g against simulated 0.6-1.3 m g "
+    "(the simulated foot lies flat). Near-straight knees switch the thigh twist between the knee plane "
+    "and the foot's heading within a frame (r_hip_yaw steps of 0.6 rad), the remaining |a_ref| peaks.",
+    "deepmimic_punch: double support tracked (forces agree to 0.001 m g) until 0.25 s; then the left foot "
+    "pivots on its ball (its toe corners move faster than 1 m/s, so the reference drops that contact) "
+    "while the right foot steps, and from 0.35 s the only support is the left toe edge (residual "
+    "0.7-1.2 m g): a stepping motion, not an in-place one.",
+]
 
 
 def plot_wrench(run: dict, title: str, path: pathlib.Path) -> None:
@@ -73,32 +112,34 @@ def main() -> None:
     REPORTS.mkdir(exist_ok=True)
     rows, runs = [], {}
     for clip in args.clips:
-        start = time.perf_counter()
-        run = geta.baselines.track_clip(solver=args.solver, clip=clip)
-        wall = time.perf_counter() - start
-        runs[clip] = run
-        reached = run["time"][-1]
-        wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
-        joint = np.sqrt(np.mean(run["joint_error"] ** 2))
-        root = np.sqrt(np.mean(run["root_error"] ** 2))
-        feet = " | ".join(f"{wrench[f, :3].max():.3f} / {wrench[f, 3:].max():.3f}" for f in range(2))
-        # The env terminates on a fall (or a pose error) and truncates at the clip's end, or earlier
-        # when the simulation diverges.
-        if run["fell"]:
-            ended = "fell"
-        elif reached >= run["clip_duration"] - 0.01:
-            ended = "clip end"
-        else:
-            ended = "diverged"
-        rows.append(
-            f"| {clip} | {run['clip_duration']:.2f} | {reached:.2f} | {ended} | {joint:.3f} | {root:.3f} "
-            f"| {feet} | {wall:.1f} |"
-        )
-        print(rows[-1], flush=True)
+        for guard in (False, True):
+            start = time.perf_counter()
+            run = geta.baselines.track_clip(solver=args.solver, fall_guard=guard, clip=clip)
+            wall = time.perf_counter() - start
+            runs[clip, guard] = run
+            reached = run["time"][-1]
+            wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
+            joint = np.sqrt(np.mean(run["joint_error"] ** 2))
+            root = np.sqrt(np.mean(run["root_error"] ** 2))
+            feet = " | ".join(f"{wrench[f, :3].max():.3f} / {wrench[f, 3:].max():.3f}" for f in range(2))
+            # The env terminates on a fall (or a pose error) and truncates at the clip's end, or earlier
+            # when the simulation diverges.
+            if run["fell"]:
+                ended = "fell"
+            elif reached >= run["clip_duration"] - 0.01:
+                ended = "clip end"
+            else:
+                ended = "diverged"
+            guarded = f"{np.mean(run['guard_weight'] > 0.5):.2f}" if guard else "off"
+            rows.append(
+                f"| {clip} | {run['clip_duration']:.2f} | {BEFORE.get(clip, float('nan')):.2f} | {guarded} "
+                f"| {reached:.2f} | {ended} | {joint:.3f} | {root:.3f} | {feet} | {wall:.1f} |"
+            )
+            print(rows[-1], flush=True)
     first = args.clips[0]
     plot_wrench(
-        runs[first],
-        f"{first}: left foot, optimized vs simulated ({args.solver})",
+        runs[first, True],
+        f"{first}: left foot, optimized vs simulated ({args.solver}, fall guard)",
         REPORTS / "tracking_wrench.png",
     )
     lines = [
@@ -108,14 +149,21 @@ def main() -> None:
         "1 cm sole margin), "
         "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. Errors are RMS over the steps run; "
         "the wrench columns give the largest component RMS of optimized minus simulated wrench per foot "
-        "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m).",
+        "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m). "
+        "`before` is the reached time of the previous report; `guard` is off, or the fraction of steps "
+        "with the fall guard's blend weight above 0.5 (the robot then tracks the clip's first frame "
+        "rather than the clip).",
         "",
-        "| clip | duration (s) | reached (s) | ended | joint RMS (rad) | root RMS (m) "
+        "| clip | duration (s) | before (s) | guard | reached (s) | ended | joint RMS (rad) | root RMS (m) "
         "| left force / moment | right force / moment | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"![left-foot wrench of {first}](tracking_wrench.png)",
+        "",
+        "## Findings",
+        "",
+        *[f"- {n}" for n in NOTES],
         "",
     ]
     (REPORTS / "tracking.md").write_text("\n".join(lines))

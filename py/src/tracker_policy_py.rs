@@ -116,19 +116,21 @@ impl PySocpTrackerPolicy {
 
 /// Tracks one clip from its first frame with the tracker on `MocapTrack-v0(**env_kwargs)`; a dict
 /// of per-step arrays (time, joint_error, root_error, root_angle, optimized and simulated foot
-/// wrenches (steps × 2 × 6), planted (steps × 2)) and fell, clip_duration, weight.
+/// wrenches (steps × 2 × 6), planted (steps × 2), guard_weight) and fell, clip_duration, weight;
+/// `fall_guard` blends toward the clip's first frame when the robot would tip (§4.6.4).
 #[pyfunction]
-#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None))]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false))]
 fn track_clip<'py>(
     py: Python<'py>,
     env_kwargs: &Bound<'py, PyDict>,
     solver: &str,
     minimize: Option<&str>,
+    fall_guard: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
     let config = config(solver, minimize)?;
     let run = py
-        .detach(move || run_clip(&kwargs, config))
+        .detach(move || run_clip(&kwargs, config, fall_guard))
         .map_err(value_error)?;
     let d = PyDict::new(py);
     let n = run.time.len();
@@ -136,6 +138,7 @@ fn track_clip<'py>(
     d.set_item("joint_error", PyArray1::from_slice(py, &run.joint_error))?;
     d.set_item("root_error", PyArray1::from_slice(py, &run.root_error))?;
     d.set_item("root_angle", PyArray1::from_slice(py, &run.root_angle))?;
+    d.set_item("guard_weight", PyArray1::from_slice(py, &run.guard_weight))?;
     let wrenches = |w: &[[f64; 12]]| {
         numpy::ndarray::Array3::from_shape_vec((n, 2, 6), w.iter().flatten().copied().collect())
             .expect("12 values a step")

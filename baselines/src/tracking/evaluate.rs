@@ -9,7 +9,7 @@ use env_core::envs::{MocapTrack, MocapTrackConfig, TrackStart};
 use env_core::model::humanoid::FEET_LINKS;
 
 use super::policy::{TrackerPolicy, TrackerPolicyError};
-use super::TrackerConfig;
+use super::{FallGuard, TrackerConfig};
 
 /// A recorded run; the per-step arrays have one entry per env step.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -25,6 +25,8 @@ pub struct TrackingRun {
     pub simulated: Vec<[f64; 12]>,
     /// Whether the reference had each foot in contact.
     pub planted: Vec<[bool; 2]>,
+    /// The fall guard's blend weight w (0: the clip's reference, 1: the safe pose).
+    pub guard_weight: Vec<f64>,
     /// The episode terminated (fall or pose error) before the clip ended.
     pub fell: bool,
     pub clip_duration: f64,
@@ -32,15 +34,33 @@ pub struct TrackingRun {
     pub weight: f64,
 }
 
-/// Tracks the clip of env kwargs `kwargs` (start forced to the beginning) with the tracker.
+/// The fall guard of [`track_clip`] (§4.6.4, spec §8.5): full blend below t_b = 0.3 s, none
+/// above 3 s, reached in at least 0.1 s and released over 5 s (a quick release let the weight
+/// chatter; these held CMU 02_05 up 5-9 s instead of 1.7 s in a sweep of a few settings).
+pub const GUARD_T_LO: f64 = 0.3;
+pub const GUARD_T_HI: f64 = 3.0;
+pub const GUARD_RISE: f64 = 0.1;
+pub const GUARD_RELEASE: f64 = 5.0;
+
+/// Tracks the clip of env kwargs `kwargs` (start forced to the beginning) with the tracker;
+/// with `fall_guard`, blended toward the clip's first frame (a standing pose for the in-place
+/// clips) when the centre of mass heads out of the support polygon.
 pub fn track_clip(
     kwargs: &[(String, ConfigValue)],
     config: TrackerConfig,
+    fall_guard: bool,
 ) -> Result<TrackingRun, TrackerPolicyError> {
     let mut env_config = MocapTrackConfig::from_kwargs(kwargs)?;
     env_config.start = TrackStart::Beginning;
     let mut env = MocapTrack::new(env_config)?;
     let mut policy = TrackerPolicy::new(&env, 1, config)?;
+    if fall_guard {
+        // One control step per env step of frame_skip physics steps of 2 ms.
+        let control_dt = 0.002 * env.config().frame_skip as f64;
+        let guard = FallGuard::new(policy.first_frame().to_vec(), GUARD_T_LO, GUARD_T_HI)?
+            .with_rates(GUARD_RISE, GUARD_RELEASE, control_dt)?;
+        policy.set_fall_guard(Some(guard))?;
+    }
     let feet = FEET_LINKS.map(|n| env.robot().link_index(n).expect("the humanoid has feet"));
     let mut run = TrackingRun {
         clip_duration: env.reference().duration(),
@@ -76,6 +96,7 @@ pub fn track_clip(
             .push((e.pose_sq / env.robot().joints.len() as f64).sqrt());
         run.root_error.push(e.root_position);
         run.root_angle.push(e.root_angle);
+        run.guard_weight.push(report.guard_weight());
         run.optimized.push(opt);
         run.simulated.push(sim);
         run.planted.push([

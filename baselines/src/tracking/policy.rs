@@ -12,7 +12,7 @@ use env_core::mocap::Reference as Clip;
 use env_core::model::humanoid::FEET_LINKS;
 use env_core::model::Robot;
 
-use super::{ContactError, Reference, Tracker, TrackerConfig};
+use super::{ContactError, FallGuard, Reference, Tracker, TrackerConfig};
 
 /// A bad env, bad observation or a failed step.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,6 +132,20 @@ impl TrackerPolicy {
 
     pub fn obs_dim(&self) -> usize {
         self.obs_dim
+    }
+
+    /// Fall prevention (§4.6.4) for every env's tracker; see [`Tracker::set_fall_guard`].
+    pub fn set_fall_guard(&mut self, guard: Option<FallGuard>) -> Result<(), ContactError> {
+        for t in &mut self.trackers {
+            t.set_fall_guard(guard.clone())?;
+        }
+        Ok(())
+    }
+
+    /// The first frame of the env's reference: a standing pose for the in-place clips, the
+    /// safe reference of their fall guard.
+    pub fn first_frame(&self) -> &[f64] {
+        self.clip.frame(0).0
     }
 
     /// The tracker of env `i` (its last step's report).

@@ -1,0 +1,120 @@
+//! Per-step diagnosis of the SOCP tracker on one shipped clip of `geta/MocapTrack-v0` (issue 5):
+//! RMS joint error, root position and angle errors, the reference's and the simulation's foot
+//! contacts, optimized vs simulated normal force per foot (/ m g), step 1's residual (/ m g), the
+//! number of saturated joints and the fall guard's weight; or, with `ref`, the retargeted
+//! reference itself (contact states, sole corner heights, the fastest joint, |v|, |a|).
+//!
+//! ```text
+//! cargo run --release -p baselines --example track_diag -- CLIP [EVERY|ref] [--guard]
+//! ```
+
+use baselines::tracking::evaluate::{GUARD_RELEASE, GUARD_RISE, GUARD_T_HI, GUARD_T_LO};
+use baselines::tracking::policy::TrackerPolicy;
+use baselines::tracking::{FallGuard, TrackerConfig};
+use env_core::dynamics::{forward_kinematics, link_pose, Data};
+use env_core::env::{ConfigValue, Configure, Env};
+use env_core::envs::{MocapTrack, MocapTrackConfig, TrackStart};
+use env_core::model::humanoid::FEET_LINKS;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let clip = args.get(1).cloned().unwrap_or_else(|| "cmu_05_12".into());
+    let mode = args.get(2).cloned().unwrap_or_else(|| "25".into());
+    let guard = args.iter().any(|a| a == "--guard");
+    let mut config = MocapTrackConfig::from_kwargs(&[("clip".into(), ConfigValue::Str(clip))])?;
+    config.start = TrackStart::Beginning;
+    let mut env = MocapTrack::new(config)?;
+    let mut policy = TrackerPolicy::new(&env, 1, TrackerConfig::default())?;
+    if guard {
+        let g = FallGuard::new(policy.first_frame().to_vec(), GUARD_T_LO, GUARD_T_HI)?.with_rates(
+            GUARD_RISE,
+            GUARD_RELEASE,
+            0.002,
+        )?;
+        policy.set_fall_guard(Some(g))?;
+    }
+    let robot = env.robot().clone();
+    let feet = FEET_LINKS.map(|n| robot.link_index(n).expect("the humanoid has feet"));
+    let r = env.reference().clone();
+    let nj = robot.joints.len();
+    let max_abs = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if mode == "ref" {
+        let mut data = Data::new(&robot);
+        for k in 0..r.num_frames() {
+            let (q, v, a) = r.frame(k);
+            forward_kinematics(&robot, &mut data, q);
+            let t = k as f64 * r.frame_time();
+            let c = r.contacts(t);
+            let mut line = format!("{t:6.3} {:?} {:?}", c[0], c[1]);
+            for &f in &feet {
+                let pose = link_pose(&robot, &data, f);
+                let sole = robot.sole(f).expect("box soles");
+                let z = sole.corners.map(|p| pose.act_point(&p).z);
+                line += &format!(" [{:+.3} {:+.3} {:+.3} {:+.3}]", z[0], z[1], z[2], z[3]);
+            }
+            let fastest = (0..nj).max_by(|&i, &j| v[6 + i].abs().total_cmp(&v[6 + j].abs()));
+            let name = fastest.map_or("", |j| robot.joints[j].name.as_str());
+            println!(
+                "{line} z {:.3} fastest {name} |v| {:.1} |a| {:.1}",
+                q[2],
+                max_abs(&v[6..]),
+                max_abs(&a[6..])
+            );
+        }
+        return Ok(());
+    }
+    let every: usize = mode.parse()?;
+    let limits = env.ground().humanoid.torque_limits().to_vec();
+    let mg = robot.total_mass() * 9.81;
+    env.reset(Some(0))?;
+    let (mut tau, mut action) = (vec![0.0; nj], vec![0.0; nj]);
+    println!(
+        "     t  jrms  root  rang | ref L R | sim L R | opt fz L R | sim fz L R | res  sat guard"
+    );
+    for step in 0usize.. {
+        let t = env.reference_time();
+        let (q, v) = env.robot_state();
+        let (q, v) = (q.to_vec(), v.to_vec());
+        policy.torques(0, &q, &v, t, &mut tau)?;
+        let mut saturated = 0;
+        for ((a, tj), l) in action.iter_mut().zip(&tau).zip(&limits) {
+            saturated += usize::from((tj / l).abs() > 1.0);
+            *a = (tj / l).clamp(-1.0, 1.0);
+        }
+        let out = env.step(&action)?;
+        let done = out.terminated || out.truncated;
+        if step % every == 0 || done {
+            let report = policy.tracker(0).last();
+            let e = env.errors();
+            let c = env.reference().contacts(t);
+            let ground = env.ground();
+            let sim = feet.map(|f| ground.floor_wrench(f).force.z / mg);
+            let touch = feet.map(|f| u8::from(ground.touches_floor(f)));
+            println!(
+                "{t:6.3} {:.3} {:.3} {:.3} | {:?} {:?} | {} {} | {:6.3} {:6.3} | {:6.3} {:6.3} | {:.3} {:2} {:.2}",
+                (e.pose_sq / nj as f64).sqrt(),
+                e.root_position,
+                e.root_angle,
+                c[0],
+                c[1],
+                touch[0],
+                touch[1],
+                report.link_wrench(0)[2] / mg,
+                report.link_wrench(1)[2] / mg,
+                sim[0],
+                sim[1],
+                report.forces().residual / mg,
+                saturated,
+                report.guard_weight()
+            );
+        }
+        if done {
+            println!(
+                "END t={t:.3} terminated={} truncated={}",
+                out.terminated, out.truncated
+            );
+            break;
+        }
+    }
+    Ok(())
+}
