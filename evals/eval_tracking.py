@@ -31,6 +31,8 @@ CLIPS = ["cmu_02_05", "cmu_05_12", "deepmimic_punch", "cmu_07_02", "deepmimic_wa
 COMPONENTS = ["f_x", "f_y", "f_z", "m_x", "m_y", "m_z"]
 REPORTS = pathlib.Path(__file__).parent / "reports"
 # Reached times (s) of the previous report (evals/reports/tracking.md at f48f8c1), no guard.
+# (fall guard, moment weight): the dissertation's tracker, with the guard, and with a lighter moment too.
+SETTINGS = [(False, 1.0), (True, 1.0), (True, 0.2)]
 BEFORE = {
     "cmu_02_05": 1.16,
     "cmu_05_12": 1.23,
@@ -60,6 +62,10 @@ NOTES = [
     "That heel edge is the contact that fails first: optimized 0.5-0.9 m g against simulated 0.6-1.3 m g "
     "(the simulated foot lies flat). Near-straight knees switch the thigh twist between the knee plane "
     "and the foot's heading within a frame (r_hip_yaw steps of 0.6 rad), the remaining |a_ref| peaks.",
+    "Step 1's moment weight (`TrackerConfig::moment_weight`): with the guard, cmu_02_05 stands to its end "
+    "for weights 0.1, 0.2 and 0.3, falls at ~5 s for 0.4-0.5, 13.2 s for 0.7 and 7.5 s for 1; the robot "
+    "then spends ~80% of the steps with the guard's weight above 0.5, i.e. mostly holding the first frame "
+    "(joint RMS ~0.3 rad), so this is survival rather than tracking. No other clip gains.",
     "deepmimic_punch: double support tracked (forces agree to 0.001 m g) until 0.25 s; then the left foot "
     "pivots on its ball (its toe corners move faster than 1 m/s, so the reference drops that contact) "
     "while the right foot steps, and from 0.35 s the only support is the left toe edge (residual "
@@ -112,11 +118,13 @@ def main() -> None:
     REPORTS.mkdir(exist_ok=True)
     rows, runs = [], {}
     for clip in args.clips:
-        for guard in (False, True):
+        for guard, moment in SETTINGS:
             start = time.perf_counter()
-            run = geta.baselines.track_clip(solver=args.solver, fall_guard=guard, clip=clip)
+            run = geta.baselines.track_clip(
+                solver=args.solver, fall_guard=guard, moment_weight=moment, clip=clip
+            )
             wall = time.perf_counter() - start
-            runs[clip, guard] = run
+            runs[clip, guard, moment] = run
             reached = run["time"][-1]
             wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
             joint = np.sqrt(np.mean(run["joint_error"] ** 2))
@@ -132,14 +140,15 @@ def main() -> None:
                 ended = "diverged"
             guarded = f"{np.mean(run['guard_weight'] > 0.5):.2f}" if guard else "off"
             rows.append(
-                f"| {clip} | {run['clip_duration']:.2f} | {BEFORE.get(clip, float('nan')):.2f} | {guarded} "
-                f"| {reached:.2f} | {ended} | {joint:.3f} | {root:.3f} | {feet} | {wall:.1f} |"
+                f"| {clip} | {run['clip_duration']:.2f} | {BEFORE.get(clip, float('nan')):.2f} "
+                f"| {guarded} | {moment} | {reached:.2f} | {ended} | {joint:.3f} | {root:.3f} "
+                f"| {feet} | {wall:.1f} |"
             )
             print(rows[-1], flush=True)
     first = args.clips[0]
     plot_wrench(
-        runs[first, True],
-        f"{first}: left foot, optimized vs simulated ({args.solver}, fall guard)",
+        runs[(first, *SETTINGS[-1])],
+        f"{first}: left foot, optimized vs simulated ({args.solver}, guard, m = {SETTINGS[-1][1]})",
         REPORTS / "tracking_wrench.png",
     )
     lines = [
@@ -152,11 +161,12 @@ def main() -> None:
         "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m). "
         "`before` is the reached time of the previous report; `guard` is off, or the fraction of steps "
         "with the fall guard's blend weight above 0.5 (the robot then tracks the clip's first frame "
-        "rather than the clip).",
+        "rather than the clip); `m` is step 1's moment weight (`TrackerConfig::moment_weight`, 1 the "
+        "dissertation's norm). Wrench RMS includes the falling steps at the end.",
         "",
-        "| clip | duration (s) | before (s) | guard | reached (s) | ended | joint RMS (rad) | root RMS (m) "
-        "| left force / moment | right force / moment | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| clip | duration (s) | before (s) | guard | m | reached (s) | ended | joint RMS (rad) "
+        "| root RMS (m) | left force / moment | right force / moment | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"![left-foot wrench of {first}](tracking_wrench.png)",

@@ -241,19 +241,26 @@ class SOCPTracker:
 
 
 def track_clip(
-    solver: str = "algorithm1", minimize: str | None = None, fall_guard: bool = False, **env_kwargs
+    solver: str = "algorithm1",
+    minimize: str | None = None,
+    fall_guard: bool = False,
+    moment_weight: float = 1.0,
+    **env_kwargs,
 ) -> dict[str, Any]:
     """Tracks one clip of ``geta/MocapTrack-v0(**env_kwargs)`` from its first frame to its end (or a fall)
     with the chapter-4 tracker, all in Rust. With ``fall_guard`` the reference is blended toward the clip's
     first frame when the centre of mass heads out of the support polygon (§4.6.4); ``guard_weight`` records
-    the blend (0: the clip, 1: the safe pose).
+    the blend (0: the clip, 1: the safe pose). ``moment_weight`` weighs the base moment against its force in
+    step 1's norm (1: the dissertation's; below 1 an infeasible target keeps more of its force).
 
     Returns per-step arrays ``time`` (reference time), ``joint_error`` (RMS, rad), ``root_error`` (m),
     ``root_angle`` (rad), ``optimized`` and ``simulated`` foot wrenches (steps × 2 × 6: left/right,
     [force; moment about the ankle] in world axes; the simulated ones from the floor contact impulses),
     ``planted`` (steps × 2, the reference contact), and ``fell``, ``clip_duration`` and ``weight`` (m g, N).
     """
-    return _native.track_clip(env_kwargs, solver=solver, minimize=minimize, fall_guard=fall_guard)
+    return _native.track_clip(
+        env_kwargs, solver=solver, minimize=minimize, fall_guard=fall_guard, moment_weight=moment_weight
+    )
 
 
 CYLINDER_BALANCE = "geta/CylinderBalance-v0"

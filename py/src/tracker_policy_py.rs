@@ -117,18 +117,24 @@ impl PySocpTrackerPolicy {
 /// Tracks one clip from its first frame with the tracker on `MocapTrack-v0(**env_kwargs)`; a dict
 /// of per-step arrays (time, joint_error, root_error, root_angle, optimized and simulated foot
 /// wrenches (steps × 2 × 6), planted (steps × 2), guard_weight) and fell, clip_duration, weight;
-/// `fall_guard` blends toward the clip's first frame when the robot would tip (§4.6.4).
+/// `fall_guard` blends toward the clip's first frame when the robot would tip (§4.6.4), and
+/// `moment_weight` weighs the base moment in step 1's norm (`TrackerConfig::moment_weight`).
 #[pyfunction]
-#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false))]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0))]
 fn track_clip<'py>(
     py: Python<'py>,
     env_kwargs: &Bound<'py, PyDict>,
     solver: &str,
     minimize: Option<&str>,
     fall_guard: bool,
+    moment_weight: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
-    let config = config(solver, minimize)?;
+    let config = TrackerConfig {
+        moment_weight,
+        ..config(solver, minimize)?
+    };
+    config.validate().map_err(value_error)?;
     let run = py
         .detach(move || run_clip(&kwargs, config, fall_guard))
         .map_err(value_error)?;

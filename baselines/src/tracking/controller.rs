@@ -48,6 +48,12 @@ pub struct TrackerConfig {
     /// acceleration), so every heel lift the reference provokes is kept, and they add up until
     /// the robot stands on its toes; damped, the tracker itself lays the foot back down.
     pub kd_face: f64,
+    /// Step 1 minimizes ‖S(w_d − G f)‖ with S = diag(1, 1, 1, m, m, m), m = moment_weight (1: the
+    /// print's norm, which weighs 1 N m of base moment like 1 N of force). When w_d is infeasible
+    /// (its centre of pressure outside the support) a lighter moment keeps the force, gravity's
+    /// support, and gives up the rotation: with 0.1-0.3 and the fall guard CMU 02_05 stood to its
+    /// end (15.4 s), where 1 fell at 7.5 s (and 0.4-0.5 at ~5 s: the outcome is sensitive).
+    pub moment_weight: f64,
     /// Friction coefficient of every contact vertex.
     pub mu: f64,
     pub method: Method,
@@ -78,6 +84,7 @@ impl Default for TrackerConfig {
             kp_c: 100.0,
             kd_c: 20.0,
             kd_face: 5.0,
+            moment_weight: 1.0,
             mu: 0.8,
             method: Method::Algorithm1,
             minimize: Minimize::None,
@@ -110,6 +117,7 @@ impl TrackerConfig {
         }
         for (name, v) in [
             ("mu", self.mu),
+            ("moment_weight", self.moment_weight),
             ("w_q", self.w_q),
             ("torque_weight", self.torque_weight),
             ("link_weight", self.link_weight),
@@ -535,19 +543,27 @@ impl Tracker {
             write_g_columns(g, first, &j_base, verts);
             first += verts.len;
         }
+        // The weighted norm ‖S(w_d − G f)‖, S = diag(1, 1, 1, m, m, m): S G is the G of the same
+        // cones, so every solver runs unchanged on the scaled rows.
+        let m = self.config.moment_weight;
+        let mut w_fit = self.w_des;
+        for r in 3..6 {
+            g.row_mut(r).scale_mut(m);
+            w_fit[r] *= m;
+        }
         self.set.update(g, &[self.config.mu])?;
         match (self.config.method, self.config.minimize) {
             (Method::Algorithm1, Minimize::None) => {
-                self.alg.solve(&self.set, &self.w_des, &mut self.forces)?
+                self.alg.solve(&self.set, &w_fit, &mut self.forces)?
             }
             (Method::Algorithm1, _) => self.alg.solve_min_force(
                 &self.set,
-                &self.w_des,
+                &w_fit,
                 MinForceStrategy::Hybrid,
                 &mut self.forces,
             )?,
             (Method::Clarabel, minimize) => {
-                let first = socp::project(&self.set, &self.w_des)?;
+                let first = socp::project(&self.set, &w_fit)?;
                 self.forces = if minimize == Minimize::None {
                     first
                 } else {
@@ -557,8 +573,14 @@ impl Tracker {
         }
         if self.config.spread_forces && self.config.minimize == Minimize::None {
             spread(&self.set, &mut self.forces.forces, &mut self.scratch);
-            self.forces.wrench = self.set.wrench(&self.forces.forces);
         }
+        // Reported unweighted: the achieved G f and its distance from w_d.
+        let mut achieved = self.set.wrench(&self.forces.forces);
+        for r in 3..6 {
+            achieved[r] /= m;
+        }
+        self.forces.wrench = achieved;
+        self.forces.residual = (self.w_des - achieved).norm();
         let mut first = 0;
         for (w, verts) in self.link_wrench.iter_mut().zip(&self.vertices) {
             *w = link_wrench(

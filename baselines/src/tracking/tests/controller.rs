@@ -262,6 +262,49 @@ fn algorithm1_and_clarabel_give_the_same_base_wrench() {
 }
 
 #[test]
+fn a_lighter_moment_weight_trades_the_base_moment_for_its_force() {
+    // On one point contact w_d's moment about the point is out of reach: each weight's forces
+    // are optimal for their own norm, and the lighter one gets the force closer.
+    let robot = humanoid(Feet::Flat);
+    let mut rng = Rng::new(7);
+    let (q, v, q_ref, a_ref) = state(&robot, &mut rng, false);
+    let v_ref = vec![0.0; robot.nv];
+    let states = [ContactState::Point, ContactState::None];
+    let r = Reference {
+        q: &q_ref,
+        v: &v_ref,
+        a: &a_ref,
+        contacts: &states,
+    };
+    let weights = [1.0, 0.1];
+    let mut errors = Vec::new();
+    let mut scale = 0.0f64;
+    for m in weights {
+        let config = TrackerConfig {
+            moment_weight: m,
+            ..TrackerConfig::default()
+        };
+        let mut t = Tracker::new(&robot, &FEET_LINKS, config).unwrap();
+        let mut tau = vec![0.0; 25];
+        t.step(&q, &v, &r, &mut tau).unwrap();
+        let report = t.last();
+        let e = report.desired_wrench() - report.forces().wrench;
+        assert!((report.forces().residual - e.norm()).abs() < 1e-9 * (1.0 + e.norm()));
+        scale = scale.max(report.desired_wrench().norm());
+        errors.push((e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm()));
+    }
+    let weighted = |(f, mo): (f64, f64), m: f64| (f * f + m * m * mo * mo).sqrt();
+    for (i, &m) in weights.iter().enumerate() {
+        let other = errors[1 - i];
+        assert!(
+            weighted(errors[i], m) <= weighted(other, m) + 1e-6 * scale,
+            "weight {m}: {errors:?}"
+        );
+    }
+    assert!(errors[1].0 < errors[0].0 - 1e-3, "force errors {errors:?}");
+}
+
+#[test]
 fn bad_input_names_the_parameter() {
     let robot = humanoid(Feet::Flat);
     let mut t = Tracker::new(&robot, &FEET_LINKS, TrackerConfig::default()).unwrap();
