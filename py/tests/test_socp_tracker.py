@@ -47,3 +47,17 @@ def test_bad_envs_and_options_are_rejected():
     policy = geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"))
     with pytest.raises(ValueError, match="row"):
         policy.predict(np.zeros((3, 126), dtype=np.float32))
+
+
+def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
+    # Issue 5's must-show, as far as it holds: CMU 02_05 (15.4 s) to its end with the fall guard and a
+    # light moment weight (evals/reports/tracking.md); without the guard the same tracker falls early.
+    run = geta.baselines.track_clip(clip="cmu_02_05", fall_guard=True, moment_weight=0.2)
+    assert not run["fell"]
+    assert run["time"][-1] >= run["clip_duration"] - 0.01
+    assert run["guard_weight"].shape == run["time"].shape
+    assert 0.0 < run["guard_weight"].mean() < 1.0
+    unguarded = geta.baselines.track_clip(clip="cmu_02_05")
+    assert unguarded["time"][-1] < 5.0
+    with pytest.raises(ValueError, match="moment_weight"):
+        geta.baselines.track_clip(clip="cmu_02_05", moment_weight=-1.0)
