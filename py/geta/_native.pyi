@@ -121,7 +121,11 @@ class SocpTrackerPolicy:
     def act(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
 
 def track_clip(
-    env_kwargs: dict[str, Any], solver: str = "algorithm1", minimize: str | None = None
+    env_kwargs: dict[str, Any],
+    solver: str = "algorithm1",
+    minimize: str | None = None,
+    fall_guard: bool = False,
+    moment_weight: float = 1.0,
 ) -> dict[str, Any]: ...
 
 # Control design and the single LqrBalance loop (baselines::control, baselines::balance).
