@@ -74,3 +74,20 @@ def test_a_retargeted_reference_matches_the_env_and_names_missing_links(tmp_path
     np.testing.assert_allclose(obs[:30], q0[2:], atol=1e-6)
     with pytest.raises(ValueError, match="robot"):
         geta.mocap.load("deepmimic_walk").retarget(str(tmp_path / "missing.urdf"))
+
+
+def test_the_reference_ghost_can_be_left_out_of_the_frames():
+    frames = {}
+    for ghost in (True, False):
+        env = gym.make(
+            ENV, render_mode="rgb_array", width=160, height=120, start="beginning", render_ghost=ghost
+        )
+        env.reset(seed=0)
+        for _ in range(30):
+            env.step(np.zeros(env.action_space.shape))
+        frames[ghost] = env.render().astype(int)
+    # The ghost is translucent and sits on the robot: it changes some pixels, the rest stays.
+    changed = np.any(frames[True] != frames[False], axis=-1)
+    assert 0 < changed.mean() < 0.5
+    with pytest.raises(ValueError, match="render_ghost"):
+        gym.make(ENV, render_ghost="no")

@@ -74,12 +74,27 @@ def gait_mass(obs, info, r0=0.5):
     return np.array([x + r0 * (info["cylinder_angle"] - q[0]), 0.0, z])
 
 
+def tracking_pelvis(obs, info, nq=32, nv=31, future_dt=1.0 / 30.0):
+    """The lower torso, 12 cm above the pelvis origin (which sits in the gap between the hips) of
+    ``observe="state"``: the origin's height is obs[0]; x and y are the retargeted reference's (geta.mocap,
+    not the env) at the first future frame minus that frame's relative entries. The clip starts upright."""
+    reference = geta.mocap.load("cmu_02_05").retarget("geta")
+    q_ref, _, _ = reference.sample(info["reference_time"] + future_dt)
+    future = obs[nq - 2 + nv + 1 :].astype(np.float64)
+    return np.array([q_ref[0] - future[0], q_ref[1] - future[1], float(obs[0]) + 0.12])
+
+
 # env id -> (kwargs, the robot's reference point from (obs, info), computed without the renderer).
 PELVIS = {
     SAGITTAL: ({"feet": "flat", "push_force": 0.0, "reset_noise_scale": 0.02}, sagittal_mass),
     "geta/FrontalBalance-v0": ({"push_force": 0.0, "reset_noise_scale": 0.02}, frontal_mass),
     "geta/CylinderBalance-v0": ({"observe": "privileged"}, full_body_pelvis),
     "geta/CyclicGait-v0": ({}, gait_mass),
+    # Without the translucent reference ghost, which tints the robot's pixels.
+    "geta/MocapTrack-v0": (
+        {"start": "beginning", "render_ghost": False, "end_on_fall": False},
+        tracking_pelvis,
+    ),
 }
 
 

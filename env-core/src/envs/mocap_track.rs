@@ -589,7 +589,9 @@ impl Env for MocapTrack {
             0.0,
             rapier3d_f64::prelude::Vector::X,
         );
-        scene::ghost(scene, &self.robot, &self.q_ref);
+        if self.config.render_ghost {
+            scene::ghost(scene, &self.robot, &self.q_ref);
+        }
         target
     }
 }

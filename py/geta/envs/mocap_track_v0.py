@@ -79,6 +79,7 @@ class MocapTrackEnv(GetaEnv):
     | ``future_frames``, ``future_dt`` | 2, 1/30 | reference frames in the observation and their spacing (s) |
     | ``max_pose_error`` | 0.5 | termination threshold (m) |
     | ``pose_weight``, ``velocity_weight``, ``end_effector_weight``, ``root_weight``, ``com_weight`` | 0.5, 0.1, 0.15, 0.15, 0.1 | reward weights |
+    | ``render_ghost`` | True | draw the reference pose as a translucent ghost over the robot |
 
     A malformed clip file raises ``ValueError`` naming the file, line and problem; a clip lacking joints the
     robot's joint map needs raises ``ValueError`` listing them.

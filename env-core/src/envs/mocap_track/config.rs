@@ -67,6 +67,8 @@ pub struct MocapTrackConfig {
     /// Termination when the mean position error of the root and end effectors exceeds it (m).
     pub max_pose_error: f64,
     pub weights: TrackingWeights,
+    /// Draw the reference pose as a translucent ghost over the robot (default true).
+    pub render_ghost: bool,
 }
 
 impl Default for MocapTrackConfig {
@@ -86,6 +88,7 @@ impl Default for MocapTrackConfig {
             future_dt: 1.0 / 30.0,
             max_pose_error: 0.5,
             weights: TrackingWeights::default(),
+            render_ghost: true,
         }
     }
 }
@@ -125,6 +128,7 @@ impl Configure for MocapTrackConfig {
         "end_effector_weight",
         "root_weight",
         "com_weight",
+        "render_ghost",
     ];
 
     fn set(&mut self, key: &str, value: &ConfigValue) -> Result<(), EnvError> {
@@ -173,6 +177,7 @@ impl Configure for MocapTrackConfig {
             "end_effector_weight" => self.weights.end_effector = value.as_f64(key)?,
             "root_weight" => self.weights.root = value.as_f64(key)?,
             "com_weight" => self.weights.com = value.as_f64(key)?,
+            "render_ghost" => self.render_ghost = value.as_bool(key)?,
             _ => return Err(Self::unknown(key)),
         }
         Ok(())
