@@ -2,7 +2,7 @@
 //! divergence detection and reset noise.
 
 use crate::rng::Rng;
-use crate::sim::models::{rk4_step, PlanarModel};
+use crate::sim::models::{rk4_step, rk4_step_from, Dynamics, PlanarModel};
 use nalgebra::SVector;
 
 /// Beyond this speed (rad/s or m/s) a simplified model has left any physical meaning; together with
@@ -16,6 +16,10 @@ pub struct PlanarSim<const N: usize, M: PlanarModel<N>> {
     pub qd: SVector<f64, N>,
     /// RK4 substeps per control step.
     pub substeps: usize,
+    /// The dynamics at the state (q, q̇) it was computed for: the contact check at the end of a step
+    /// leaves it for the first RK4 stage of the next (a fifth of a step's cost). Keyed by the state, so
+    /// that a state set from outside is never paired with a stale factor.
+    kept: Option<(SVector<f64, N>, SVector<f64, N>, Dynamics<N>)>,
 }
 
 impl<const N: usize, M: PlanarModel<N>> PlanarSim<N, M> {
@@ -25,6 +29,7 @@ impl<const N: usize, M: PlanarModel<N>> PlanarSim<N, M> {
             q: SVector::zeros(),
             qd: SVector::zeros(),
             substeps,
+            kept: None,
         }
     }
 
@@ -45,7 +50,13 @@ impl<const N: usize, M: PlanarModel<N>> PlanarSim<N, M> {
         let h = dt / self.substeps as f64;
         for k in 0..self.substeps {
             let f = push(t0 + k as f64 * h);
-            rk4_step(&self.model, &mut self.q, &mut self.qd, u, f, h);
+            match self.kept.take() {
+                Some((q, qd, d)) if k == 0 && q == self.q && qd == self.qd => {
+                    let k1v = d.acceleration(&self.model.generalized_force(&q, u, f));
+                    rk4_step_from(&self.model, &mut self.q, &mut self.qd, k1v, u, f, h);
+                }
+                _ => rk4_step(&self.model, &mut self.q, &mut self.qd, u, f, h),
+            }
         }
         let ok = self.q.iter().all(|v| v.is_finite())
             && self
@@ -59,9 +70,11 @@ impl<const N: usize, M: PlanarModel<N>> PlanarSim<N, M> {
         ok
     }
 
-    /// q̈ at the current state under the given input and push.
-    pub fn acceleration(&self, u: &[f64], push: f64) -> SVector<f64, N> {
-        self.model.acceleration(&self.q, &self.qd, u, push)
+    /// q̈ at the current state under the given input and push; keeps the dynamics for the next step.
+    pub fn acceleration(&mut self, u: &[f64], push: f64) -> SVector<f64, N> {
+        let d = self.model.dynamics(&self.q, &self.qd);
+        self.kept = Some((self.q, self.qd, d));
+        d.acceleration(&self.model.generalized_force(&self.q, u, push))
     }
 
     /// Writes [q, q̇] (or q alone) with optional Gaussian noise of standard deviation `noise`.

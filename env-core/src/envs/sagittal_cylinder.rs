@@ -331,7 +331,7 @@ impl SagittalCylinder {
 
     fn update_contact(&mut self, u: &[f64]) {
         let push = self.push_now;
-        match &self.plant {
+        match &mut self.plant {
             Plant::Flat(s) => {
                 let qdd = s.acceleration(u, push);
                 self.cop = s.model.params.r0 * s.q[1];

@@ -15,11 +15,13 @@ mod frontal;
 mod geta;
 pub mod impact;
 mod params;
+mod spd;
 
 pub use flat::FlatFoot;
 pub use frontal::Frontal;
 pub use geta::GetaFoot;
 pub use params::{FrontalParams, GetaGeometry, SagittalParams};
+pub use spd::SpdFactor;
 
 use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
 
@@ -64,17 +66,42 @@ pub trait PlanarModel<const N: usize> {
         u: &[f64],
         push: f64,
     ) -> SVector<f64, N> {
+        self.dynamics(q, qd)
+            .acceleration(&self.generalized_force(q, u, push))
+    }
+
+    /// The input-independent part of q̈ at (q, q̇): M factored, and h.
+    fn dynamics(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Dynamics<N> {
         let (m, h) = self.mass_bias(q, qd);
-        let rhs = self.generalized_force(q, u, push) - h;
-        match m.cholesky() {
-            Some(c) => c.solve(&rhs),
-            None => SVector::repeat(f64::NAN),
+        Dynamics {
+            factor: SpdFactor::new(&m),
+            h,
         }
     }
 
     /// (A, B) of spec §4 from the linearization.
     fn state_space(&self) -> (DMatrix<f64>, DMatrix<f64>) {
         self.linearize().state_space()
+    }
+}
+
+/// M(q) factored and h(q, q̇) at one state: q̈ for any generalized force there costs two triangular
+/// solves. An env keeps it from the contact check at the end of a step for the first RK4 stage of the
+/// next, which differs only in the input (bit-identical to evaluating it afresh).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dynamics<const N: usize> {
+    /// `None` when M is not positive definite (a non-finite state).
+    pub factor: Option<SpdFactor<N>>,
+    pub h: SVector<f64, N>,
+}
+
+impl<const N: usize> Dynamics<N> {
+    /// q̈ = M⁻¹(Q − h); NaN when M was not positive definite, which the envs detect as divergence.
+    pub fn acceleration(&self, force: &SVector<f64, N>) -> SVector<f64, N> {
+        match &self.factor {
+            Some(f) => f.solve(&(force - self.h)),
+            None => SVector::repeat(f64::NAN),
+        }
     }
 }
 
@@ -116,8 +143,21 @@ pub fn rk4_step<const N: usize, M: PlanarModel<N>>(
     push: f64,
     h: f64,
 ) {
-    let k1q = *qd;
     let k1v = model.acceleration(q, qd, u, push);
+    rk4_step_from(model, q, qd, k1v, u, push, h);
+}
+
+/// [`rk4_step`] with its first stage's acceleration `k1v` at (q, q̇) already known.
+pub fn rk4_step_from<const N: usize, M: PlanarModel<N>>(
+    model: &M,
+    q: &mut SVector<f64, N>,
+    qd: &mut SVector<f64, N>,
+    k1v: SVector<f64, N>,
+    u: &[f64],
+    push: f64,
+    h: f64,
+) {
+    let k1q = *qd;
     let q2 = *q + k1q * (h / 2.0);
     let v2 = *qd + k1v * (h / 2.0);
     let k2v = model.acceleration(&q2, &v2, u, push);
