@@ -64,6 +64,10 @@ impl Geom {
 struct Prepared {
     geom: Geom,
     footprint: Footprint,
+    /// A lower bound on the depth of any hit: its bounding spheres' nearest depth along the view
+    /// axis. A pixel already nearer than this skips the intersection test (exactly: the test could
+    /// only have lost).
+    near: f64,
     material: Material,
     source: usize,
 }
@@ -339,12 +343,18 @@ impl Renderer {
         let (w, h, cull) = (self.width, self.height, self.culls());
         for (source, prim) in scene.primitives.iter().enumerate() {
             let mut emit = |geom: Geom| {
-                let Some(footprint) = footprint(&geom.bounds(), basis, focal, w, h, cull) else {
+                let bounds = geom.bounds();
+                let Some(footprint) = footprint(&bounds, basis, focal, w, h, cull) else {
                     return;
                 };
+                let near = bounds
+                    .iter()
+                    .map(|(c, r)| c.dot(&basis.forward) - r)
+                    .fold(f64::INFINITY, f64::min);
                 let p = Prepared {
                     geom,
                     footprint,
+                    near,
                     material: prim.material,
                     source,
                 };
@@ -545,6 +555,10 @@ impl Frame<'_> {
         // Along a row, d = rowd + x·right: every dot product with d is affine in x, so sky and
         // ground pixels (most of a frame) need a few multiply-adds instead of vector algebra.
         let (right_up, right_e1, right_e2) = (b.right.dot(&up), b.right.dot(e1), b.right.dot(e2));
+        // The tile's column offsets, padded to a whole tile so that the per-row passes below run
+        // over fixed-length arrays (the padding lanes are computed and ignored).
+        let mut tile_xs = [0.0f64; TILE];
+        tile_xs[..tile.x1 - tile.x0].copy_from_slice(&self.xs[tile.x0..tile.x1]);
         for j in tile.y0..tile.y1 {
             let y = self.ys[j];
             let rowd = b.forward + b.up * y;
@@ -555,6 +569,21 @@ impl Frame<'_> {
             // Colors of the row in f64 first, converted to bytes in one straight loop after it,
             // which the compiler vectorises (the per-pixel conversion was the hottest code).
             let mut row_rgb = [0.0f64; TILE * 3];
+            let depth: &[f64; TILE] = buf.depth[local_row..local_row + TILE]
+                .try_into()
+                .expect("a tile row holds TILE pixels");
+            // Each pass only for a row that shows its kind: most show the sky or the ground alone.
+            let row_ids = &buf.ids[local_row..local_row + out_ids.len()];
+            let sky = if row_ids.contains(&SKY) {
+                self.sky_row(&tile_xs, y, row_up, right_up)
+            } else {
+                [0.0; TILE]
+            };
+            let odd = if row_ids.contains(&GROUND) {
+                self.checker_row(&tile_xs, depth, [row_e1, right_e1], [row_e2, right_e2])
+            } else {
+                [0.0; TILE]
+            };
             for (k, (out_id, px)) in out_ids
                 .iter_mut()
                 .zip(row_rgb.chunks_exact_mut(3))
@@ -566,20 +595,17 @@ impl Frame<'_> {
                 let dd = 1.0 + x * x + y * y;
                 let t = buf.depth[local];
                 let mut c = match id {
-                    SKY => self.sky(row_up + right_up * x, dd),
+                    SKY => {
+                        let l = &self.lighting;
+                        mix(l.sky_horizon, l.sky_zenith, sky[k])
+                    }
                     GROUND => {
                         let light = if shadows.is_empty() {
                             1.0
                         } else {
                             buf.light[local]
                         };
-                        self.ground_color(
-                            t,
-                            row_e1 + right_e1 * x,
-                            row_e2 + right_e2 * x,
-                            dd,
-                            light,
-                        )
+                        self.ground_color(t, odd[k] > 0.5, dd, light)
                     }
                     k => self.surface(&self.opaque[k as usize], t, &(rowd + b.right * x)),
                 };
@@ -642,12 +668,18 @@ impl Frame<'_> {
             let row = (j - tile.y0) * TILE;
             let depth = &mut depth[row..row + xs.len()];
             let ids = &mut ids[row..row + xs.len()];
-            // Branch-free over zipped slices, so that the divisions vectorise.
-            for ((d, id), &x) in depth.iter_mut().zip(ids.iter_mut()).zip(xs) {
+            // Depths first, then ids from them: two branch-free passes over plain f64 (then u32)
+            // slices vectorise, one pass mixing both did not.
+            for (d, &x) in depth.iter_mut().zip(xs) {
                 let t = num / (rowdn + rn * x);
-                let ground = t > NEAR && t.is_finite();
-                *d = if ground { t } else { f64::INFINITY };
-                *id = if ground { GROUND } else { SKY };
+                *d = if t > NEAR && t < f64::INFINITY {
+                    t
+                } else {
+                    f64::INFINITY
+                };
+            }
+            for (id, &d) in ids.iter_mut().zip(depth.iter()) {
+                *id = if d < f64::INFINITY { GROUND } else { SKY };
             }
         }
     }
@@ -663,13 +695,21 @@ impl Frame<'_> {
         ids: &mut [u32],
         limit: Option<&[f64]>,
     ) {
-        let r = clip(tile, &p.footprint.rect);
+        let (r, near) = (clip(tile, &p.footprint.rect), p.near);
         match &p.geom {
-            Geom::Sphere(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
-            Geom::Capsule(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
-            Geom::Cuboid(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
-            Geom::Cylinder(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
-            Geom::Cone(g) => self.fill(&r, tile, k, depth, ids, limit, |d, dd| g.hit(d, dd)),
+            Geom::Sphere(g) => {
+                self.fill(&r, tile, k, near, depth, ids, limit, |d, dd| g.hit(d, dd))
+            }
+            Geom::Capsule(g) => {
+                self.fill(&r, tile, k, near, depth, ids, limit, |d, dd| g.hit(d, dd))
+            }
+            Geom::Cuboid(g) => {
+                self.fill(&r, tile, k, near, depth, ids, limit, |d, dd| g.hit(d, dd))
+            }
+            Geom::Cylinder(g) => {
+                self.fill(&r, tile, k, near, depth, ids, limit, |d, dd| g.hit(d, dd))
+            }
+            Geom::Cone(g) => self.fill(&r, tile, k, near, depth, ids, limit, |d, dd| g.hit(d, dd)),
         }
     }
 
@@ -679,6 +719,7 @@ impl Frame<'_> {
         r: &Rect,
         tile: &Rect,
         k: u32,
+        near: f64,
         depth: &mut [f64],
         ids: &mut [u32],
         limit: Option<&[f64]>,
@@ -690,15 +731,19 @@ impl Frame<'_> {
             let rowd = b.forward + b.up * y;
             let base = (j - tile.y0) * TILE;
             for i in r.x0..r.x1 {
+                let idx = base + i - tile.x0;
+                // The nearest of what is drawn here and of the limit (opaque depth), for early-z.
+                let nearest = match limit {
+                    Some(l) => depth[idx].min(l[idx]),
+                    None => depth[idx],
+                };
+                if nearest <= near {
+                    continue;
+                }
                 let x = self.xs[i];
                 let d = rowd + b.right * x;
                 let t = hit(&d, 1.0 + x * x + y * y);
-                let idx = base + i - tile.x0;
-                let front = match limit {
-                    Some(l) => t < l[idx],
-                    None => true,
-                };
-                if t < depth[idx] && front {
+                if t < nearest {
                     depth[idx] = t;
                     ids[idx] = k;
                 }
@@ -706,26 +751,52 @@ impl Frame<'_> {
         }
     }
 
-    /// The sky gradient for a ray with `d·up = d_up` and `|d|² = dd`.
+    /// The sky gradient's parameter for every pixel of a tile row (columns `xs`, row `y`, where
+    /// d·up = `row_up` + x·`right_up`): the elevation's sine, square-rooted to widen the horizon
+    /// band. A pass of its own over a fixed-length row, so that it vectorises (computed inline per
+    /// sky pixel, its chain of square roots and a division was the hottest code of a frame).
     #[inline(always)]
-    fn sky(&self, d_up: f64, dd: f64) -> Rgb {
-        let l = &self.lighting;
-        let s = (d_up / dd.sqrt()).clamp(0.0, 1.0).sqrt();
-        mix(l.sky_horizon, l.sky_zenith, s)
+    fn sky_row(&self, xs: &[f64; TILE], y: f64, row_up: f64, right_up: f64) -> [f64; TILE] {
+        let mut s = [0.0f64; TILE];
+        for k in 0..TILE {
+            let x = xs[k];
+            let dd = 1.0 + x * x + y * y;
+            s[k] = ((row_up + right_up * x) / dd.sqrt()).clamp(0.0, 1.0).sqrt();
+        }
+        s
     }
 
-    /// The fogged checker where a ray with `d·e1 = d1`, `d·e2 = d2` and `|d|² = dd` meets the
-    /// ground at depth `t`; `light` scales the color (its contact shadows).
+    /// The parity (0 or 1) of the checker cell where each pixel of a tile row meets the ground at
+    /// depth `depth[k]`, given d·e1 = `e1[0]` + x·`e1[1]` and d·e2 likewise; meaningless where the
+    /// pixel does not show the ground. Float arithmetic alone, so that the pass vectorises.
     #[inline(always)]
-    fn ground_color(&self, t: f64, d1: f64, d2: f64, dd: f64, light: f64) -> Rgb {
+    fn checker_row(
+        &self,
+        xs: &[f64; TILE],
+        depth: &[f64; TILE],
+        e1: [f64; 2],
+        e2: [f64; 2],
+    ) -> [f64; TILE] {
+        let mut odd = [0.0f64; TILE];
+        for k in 0..TILE {
+            let (x, t) = (xs[k], depth[k]);
+            let u = floor_f64((self.eye_uv.0 + t * (e1[0] + e1[1] * x)) * self.inv_tile);
+            let v = floor_f64((self.eye_uv.1 + t * (e2[0] + e2[1] * x)) * self.inv_tile);
+            let cells = u + v;
+            odd[k] = cells - 2.0 * floor_f64(0.5 * cells);
+        }
+        odd
+    }
+
+    /// The fogged checker (cell color `odd` or not) where a ray with `|d|² = dd` meets the ground at
+    /// depth `t`; `light` scales the color (its contact shadows).
+    #[inline(always)]
+    fn ground_color(&self, t: f64, odd: bool, dd: f64, light: f64) -> Rgb {
         let g = self
             .ground
             .as_ref()
             .expect("ground ids only come with a ground");
-        // Multiplying by the inverses saves divisions per ground pixel.
-        let u = floor_i64((self.eye_uv.0 + t * d1) * self.inv_tile);
-        let v = floor_i64((self.eye_uv.1 + t * d2) * self.inv_tile);
-        let base = self.ground_colors[((u + v) & 1) as usize];
+        let base = self.ground_colors[usize::from(odd)];
         let c = base.map(|x| x * light);
         let dist2 = t * t * dd;
         if dist2 <= g.fog[0] * g.fog[0] {
@@ -788,12 +859,18 @@ fn clip(tile: &Rect, r: &Rect) -> Rect {
     }
 }
 
-/// `floor(x)` as an integer without a libm call (x86-64's baseline has no rounding instruction);
-/// exact for |x| < 2^63, which a ground point inside the fog distance always is.
+/// `floor(x)` in float arithmetic alone (x86-64's baseline has no rounding instruction, and an
+/// integer conversion keeps a loop from vectorising): adding and subtracting 1.5·2⁵² rounds to the
+/// nearest integer. Exact for |x| < 2⁵¹, which a ground point inside the fog distance always is.
 #[inline(always)]
-fn floor_i64(x: f64) -> i64 {
-    let i = x as i64;
-    i - ((i as f64) > x) as i64
+fn floor_f64(x: f64) -> f64 {
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let r = (x + ROUND) - ROUND;
+    if r > x {
+        r - 1.0
+    } else {
+        r
+    }
 }
 
 /// A channel in [0, 1] (NaN as 0) to a byte, rounding to nearest.
