@@ -218,7 +218,16 @@ pub(crate) struct Cylinder {
     center: V,
     rt: Matrix3<f64>,
     stripes: u32,
+    /// For an even number of stripes up to `2 * MAX_STRIPE_LINES`: the directions (cos φ, sin φ) of
+    /// the lines φ = 2πm/stripes (m < stripes/2) that carry the sector boundaries, in pairs. A point
+    /// counter-clockwise of an odd number of them lies in an even (light) sector, so the texture
+    /// needs no atan2 per pixel (it was a tenth of a full-body frame). Empty otherwise.
+    lines: [[f64; 2]; MAX_STRIPE_LINES],
+    n_lines: usize,
 }
+
+/// Boundary lines the atan2-free stripe test handles (16 stripes).
+const MAX_STRIPE_LINES: usize = 8;
 
 impl Cylinder {
     pub fn new(pa: V, pb: V, r: f64, rotation: Matrix3<f64>, stripes: u32) -> Self {
@@ -226,6 +235,16 @@ impl Cylinder {
         let baba = ba.norm_squared();
         let oc = -pa;
         let baoc = ba.dot(&oc);
+        let mut lines = [[0.0; 2]; MAX_STRIPE_LINES];
+        let n_lines = if stripes % 2 == 0 && stripes as usize <= 2 * MAX_STRIPE_LINES {
+            stripes as usize / 2
+        } else {
+            0
+        };
+        for (m, line) in lines.iter_mut().take(n_lines).enumerate() {
+            let phi = std::f64::consts::TAU * m as f64 / stripes as f64;
+            *line = [phi.cos(), phi.sin()];
+        }
         Cylinder {
             pa,
             pb,
@@ -237,6 +256,8 @@ impl Cylinder {
             center: (pa + pb) * 0.5,
             rt: rotation.transpose(),
             stripes,
+            lines,
+            n_lines,
         }
     }
 
@@ -298,6 +319,15 @@ impl Cylinder {
             return 1.0;
         }
         let l = self.rt * (p - self.center);
+        if self.n_lines > 0 {
+            // Sector k of angle θ = atan2(z, x) is even iff θ is within (φ, φ + π) of an odd
+            // number of boundary lines φ: each line adds its two boundaries below θ, or one.
+            let mut even = false;
+            for [c, s] in &self.lines[..self.n_lines] {
+                even ^= l.z * c - l.x * s > 0.0;
+            }
+            return if even { 1.0 } else { dark };
+        }
         let turns = (l.z.atan2(l.x) / std::f64::consts::TAU).rem_euclid(1.0);
         let sector = (turns * self.stripes as f64) as u32;
         if sector % 2 == 0 {

@@ -631,6 +631,7 @@ impl Frame<'_> {
         let r = clip(tile, &s.footprint.rect);
         let ab = s.b - s.a;
         let abab = ab.norm_squared().max(1e-300);
+        let radius2 = s.radius * s.radius;
         for j in r.y0..r.y1 {
             for i in r.x0..r.x1 {
                 let idx = (j - tile.y0) * TILE + (i - tile.x0);
@@ -640,7 +641,11 @@ impl Frame<'_> {
                 let (d, _) = self.ray(i, j);
                 let q = d * depth[idx] - s.a;
                 let u = (q.dot(&ab) / abab).clamp(0.0, 1.0);
-                let x = (q - ab * u).norm() / s.radius;
+                let off2 = (q - ab * u).norm_squared();
+                if off2 >= radius2 {
+                    continue; // outside the blob: no square root, no change
+                }
+                let x = off2.sqrt() / s.radius;
                 // Full strength within half the radius, fading linearly to the rim.
                 let f = ((1.0 - x) * 2.0).clamp(0.0, 1.0);
                 light[idx] *= 1.0 - s.strength * f;

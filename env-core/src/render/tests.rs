@@ -436,6 +436,37 @@ fn the_cylinder_texture_shows_rolling() {
 }
 
 #[test]
+fn stripe_sectors_match_the_angle_about_the_axis() {
+    // The atan2-free sector test against the sector index floor(N·atan2(z, x) / 2π), for even
+    // counts (boundary lines) and odd ones (the atan2 path), away from the sector edges.
+    use super::geom::Cylinder;
+    for stripes in [2u32, 4, 6, 8, 16, 3, 18] {
+        let cyl = Cylinder::new(
+            Vector3::new(0.0, -1.0, 0.0),
+            Vector3::new(0.0, 1.0, 0.0),
+            1.0,
+            nalgebra::Matrix3::identity(),
+            stripes,
+        );
+        for k in 0..997 {
+            let theta = std::f64::consts::TAU * (k as f64 + 0.37) / 997.0;
+            let sector = (theta * stripes as f64 / std::f64::consts::TAU) as u32;
+            let frac = theta * stripes as f64 / std::f64::consts::TAU - sector as f64;
+            if !(1e-6..1.0 - 1e-6).contains(&frac) {
+                continue;
+            }
+            let p = Vector3::new(theta.cos(), 0.3, theta.sin());
+            let expect = if sector % 2 == 0 { 1.0 } else { 0.5 };
+            assert_eq!(
+                cyl.texture(&p, 0.5),
+                expect,
+                "{stripes} stripes, θ = {theta}"
+            );
+        }
+    }
+}
+
+#[test]
 fn bad_input_is_an_error_naming_the_parameter() {
     let e = Renderer::new(0, 480).unwrap_err();
     assert!(
