@@ -10,7 +10,8 @@ rows are skipped with the reason when it will not install). Every batch steps ze
 autoreset on. Ratios are against SyncVectorEnv of the same env and num_envs, and 2-thread over 1-thread
 rates, all measured in this run. "CPU / wall" is the CPU time the measuring process's threads got per wall
 second: about the thread count on an idle machine, less on a loaded one, where the 2-thread rows cannot
-scale.
+scale. The machine's own 2-thread limit is measured in the same run, before the table: the same pure
+compute (sha256 of 1 MiB, which releases the GIL) in 1 and 2 threads of this process.
 
     python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool] [--only ID,...]
                                  [--no-references]
@@ -19,9 +20,11 @@ scale.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import subprocess
 import sys
+import threading
 import time
 from functools import partial
 from pathlib import Path
@@ -76,6 +79,30 @@ def rate(env, seconds: float) -> tuple[float, float]:
             env.step(actions)
         steps += 10
     return steps * env.num_envs / elapsed, (time.process_time() - c0) / elapsed
+
+
+def compute_limit(threads: int, seconds: float) -> tuple[float, float]:
+    """MiB/s of sha256 over `threads` threads of this process (pure compute, GIL released), and the CPU
+    seconds per wall second the process got meanwhile: the scaling anchor of the 2-thread rows."""
+    data = bytes(1 << 20)
+    stop = threading.Event()
+    counts = [0] * threads
+
+    def work(k: int) -> None:
+        while not stop.is_set():
+            hashlib.sha256(data).digest()
+            counts[k] += 1
+
+    workers = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
+    t0, c0 = time.perf_counter(), time.process_time()
+    for w in workers:
+        w.start()
+    time.sleep(seconds)
+    stop.set()
+    for w in workers:
+        w.join()
+    elapsed = time.perf_counter() - t0
+    return sum(counts) / elapsed, (time.process_time() - c0) / elapsed
 
 
 def geta_cases(notes: list[str]) -> list[tuple[str, dict]]:
@@ -135,6 +162,13 @@ def main() -> None:
     threads = [t for t in (1, 2) if t <= _native.MAX_THREADS]
     notes = []
 
+    if len(threads) > 1:
+        (one, cpu1), (two, cpu2) = (compute_limit(t, args.seconds) for t in (1, 2))
+        print(
+            f"machine limit (sha256 of 1 MiB in Python threads, same run): 1 thread {one:,.0f} MiB/s "
+            f"(CPU / wall {cpu1:.2f}), 2 threads {two:,.0f} MiB/s (CPU / wall {cpu2:.2f}): "
+            f"2t / 1t {two / one:.2f}\n"
+        )
     columns = ["env", "num_envs", "vectorizer", "threads", "steps/s", "sim s / wall s", "vs Sync"]
     print("| " + " | ".join([*columns, "2t / 1t", "CPU / wall"]) + " |")
     print("|---|---|---|---|---|---|---|---|---|")
