@@ -3,7 +3,7 @@
 //! θ0 rolls the cylinder, θ1 rolls the flat sole on the cylinder, θ2 is the ankle angle and l the
 //! telescopic link's extension. The sole touches the cylinder r0·θ1 ahead of the ankle (involute).
 
-use super::{n, t, Linearization, PlanarModel, SagittalParams};
+use super::{mass_matrix, n, t, Linearization, PlanarModel, SagittalParams};
 use nalgebra::{DMatrix, Matrix2x4, Matrix4, Vector2, Vector4};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -101,16 +101,11 @@ impl PlanarModel<4> for FlatFoot {
             ..
         } = self.params;
         let k = self.kinematics(q, qd);
-        let w_c = Vector4::new(1.0, 0.0, 0.0, 0.0);
-        let w_f = Vector4::new(1.0, 1.0, 0.0, 0.0);
-        let w_b = Vector4::new(1.0, 1.0, 1.0, 0.0);
-        let mut m = w_c * w_c.transpose() * (m0 * r0 * r0 + i0)
-            + k.j_a.transpose() * k.j_a * m1
-            + w_f * w_f.transpose() * i1
-            + k.j_p.transpose() * k.j_p * m2
-            + w_b * w_b.transpose() * i2;
-        // Symmetrize against round-off so the Cholesky factorization sees an exactly symmetric matrix.
-        m = (m + m.transpose()) * 0.5;
+        // The rotational inertias, whose angular velocity weights are (1, 0, 0, 0) for the cylinder,
+        // (1, 1, 0, 0) for the foot and (1, 1, 1, 0) for the body: entry (i, j) sums those of the
+        // bodies turning with both i and j.
+        let turning = [m0 * r0 * r0 + i0 + i1 + i2, i1 + i2, i2, 0.0];
+        let m = mass_matrix(&k.j_a, m1, &k.j_p, m2, &turning);
         let ez = Vector2::new(0.0, g);
         let h = k.j_a.transpose() * (k.b_a + ez) * m1 + k.j_p.transpose() * (k.b_p + ez) * m2;
         (m, h)

@@ -3,7 +3,7 @@
 //! The geta teeth hold the foot rigidly to the cylinder, so the robot is hinged at the ankle, at
 //! distance ρ from the cylinder axis; the foot turns with the cylinder.
 
-use super::{n, t, GetaGeometry, Linearization, PlanarModel, SagittalParams};
+use super::{mass_matrix, n, t, GetaGeometry, Linearization, PlanarModel, SagittalParams};
 use nalgebra::{DMatrix, Matrix2x3, Matrix3, Vector2, Vector3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -103,13 +103,9 @@ impl PlanarModel<3> for GetaFoot {
             ..
         } = self.params;
         let k = self.kinematics(q, qd);
-        let w_cf = Vector3::new(1.0, 0.0, 0.0);
-        let w_b = Vector3::new(1.0, 1.0, 0.0);
-        let mut m = w_cf * w_cf.transpose() * (m0 * r0 * r0 + i0 + i1)
-            + k.j_a.transpose() * k.j_a * m1
-            + k.j_p.transpose() * k.j_p * m2
-            + w_b * w_b.transpose() * i2;
-        m = (m + m.transpose()) * 0.5;
+        // Cylinder and foot turn together with weights (1, 0, 0), the body with (1, 1, 0).
+        let turning = [m0 * r0 * r0 + i0 + i1 + i2, i2, 0.0];
+        let m = mass_matrix(&k.j_a, m1, &k.j_p, m2, &turning);
         let ez = Vector2::new(0.0, g);
         let h = k.j_a.transpose() * (k.b_a + ez) * m1 + k.j_p.transpose() * (k.b_p + ez) * m2;
         (m, h)

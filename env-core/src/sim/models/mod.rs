@@ -35,6 +35,29 @@ pub(crate) fn t(phi: f64) -> Vector2<f64> {
     Vector2::new(phi.cos(), -phi.sin())
 }
 
+/// The sagittal models' M = m1 J_aᵀ J_a + m2 J_pᵀ J_p + T (ankle and lump mass point Jacobians) with T(i, j) = `turning[max(i, j)]`, entry by entry over one
+/// triangle and mirrored, so it is exactly symmetric (the matrix products and rank-one terms it
+/// replaces cost more than the factorization).
+pub(crate) fn mass_matrix<const N: usize>(
+    j_a: &SMatrix<f64, 2, N>,
+    m1: f64,
+    j_p: &SMatrix<f64, 2, N>,
+    m2: f64,
+    turning: &[f64; N],
+) -> SMatrix<f64, N, N> {
+    let mut m = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        for j in 0..=i {
+            let v = (j_a[(0, i)] * j_a[(0, j)] + j_a[(1, i)] * j_a[(1, j)]) * m1
+                + (j_p[(0, i)] * j_p[(0, j)] + j_p[(1, i)] * j_p[(1, j)]) * m2
+                + turning[i];
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+    m
+}
+
 /// A planar model with `N` generalized coordinates.
 pub trait PlanarModel<const N: usize> {
     /// Number of actuator inputs.
