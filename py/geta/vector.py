@@ -131,6 +131,11 @@ class GetaVectorEnv(VectorEnv):
         self._all_reported = np.ones(self.num_envs, dtype=bool)
         self._all_reported.flags.writeable = False  # one mask shared by every key of every step
         self._info_views = list(self._info.T)  # each key's column of the info buffer, for copy=False
+        # With copy=False every step's infos are the same views and masks: built once, copied per step
+        # (building them per step was half of a 1-env step's Python time).
+        self._view_infos = dict.fromkeys(self._mask_keys, self._all_reported)
+        self._view_infos.update(zip(self._info_keys, self._info_views, strict=True))
+        self._diverged = np.zeros(self.num_envs, dtype=bool)  # the bool view of "diverged", copy=False
         self._seeded = False
 
     @property
@@ -245,9 +250,11 @@ class GetaVectorEnv(VectorEnv):
         transposed table: one copy for all keys, none with ``copy=False`` (views of the buffer)."""
         every = mask is self._ones
         if every and not self._copy and table is self._info:
-            columns = self._info_views
-        else:
-            columns = table.T.copy()
+            infos = self._view_infos.copy()
+            if "diverged" in infos:
+                infos["diverged"] = np.not_equal(infos["diverged"], 0.0, out=self._diverged)
+            return infos
+        columns = table.T.copy()
         if every:
             reported = self._all_reported
         else:
