@@ -295,6 +295,7 @@ impl Cylinder {
         best
     }
 
+    #[inline]
     pub fn normal(&self, p: &V) -> V {
         let q = p - self.pa;
         let s = q.dot(&self.ba) / self.baba;
@@ -314,6 +315,7 @@ impl Cylinder {
     }
 
     /// 1 on light sectors, `dark` on the others (angle about the local y axis).
+    #[inline]
     pub fn texture(&self, p: &V, dark: f64) -> f64 {
         if self.stripes == 0 {
             return 1.0;
