@@ -130,10 +130,27 @@ def screenshot(url, path, tmp_path):
         f"--screenshot={path}",
         url,
     ]
-    subprocess.run(cmd, check=True, capture_output=True, timeout=180)
+    try:
+        subprocess.run(cmd, check=True, capture_output=True, timeout=90)
+    except subprocess.TimeoutExpired:
+        # Headless Chromium with a virtual-time budget now and then never exits on a loaded
+        # machine (seen twice at load 6-15); the caller tries again with a fresh profile.
+        return None
     from PIL import Image
 
     return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def screenshot_until(url, stem, tmp_path, done):
+    """Up to three screenshots, until ``done(shot)``; the last one taken."""
+    shot = None
+    for attempt in range(3):
+        taken = screenshot(url, tmp_path / f"{stem}{attempt}.png", tmp_path)
+        shot = taken if taken is not None else shot
+        if taken is not None and done(taken):
+            break
+    assert shot is not None, "headless Chromium timed out on every attempt"
+    return shot
 
 
 def orange_and_blue(img):
@@ -162,11 +179,8 @@ def test_the_viewer_shows_the_robot_in_headless_chromium(tmp_path):
         empty.show(np.zeros((0, 15)), target=np.array([0.0, 0.0, 0.6]))
         middle = (slice(160, 620), slice(320, 620))
         # On a loaded machine the page may be captured before the scene has arrived: try again.
-        for attempt in range(3):
-            shot = screenshot(viewer.url, tmp_path / f"robot{attempt}.png", tmp_path)
-            if min(orange_and_blue(shot[middle])) > 0:
-                break
-        blank = screenshot(empty.url, tmp_path / "empty.png", tmp_path)
+        shot = screenshot_until(viewer.url, "robot", tmp_path, lambda s: min(orange_and_blue(s[middle])) > 0)
+        blank = screenshot_until(empty.url, "empty", tmp_path, lambda s: True)
     finally:
         env.close()
         empty.close()
