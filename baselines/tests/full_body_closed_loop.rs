@@ -24,6 +24,7 @@ fn run(
     push: f64,
     seconds: f64,
     seed: u64,
+    config: FullBodyConfig,
 ) -> (bool, f64) {
     let (feet_name, control_name) = (
         if feet == Feet::Flat { "flat" } else { "geta" },
@@ -51,16 +52,7 @@ fn run(
         ("push_time".into(), ConfigValue::Float(1.0)),
     ];
     let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
-    let mut c = FullBodyBalance::for_env(
-        feet,
-        0.254,
-        157.0,
-        control,
-        observe,
-        1,
-        FullBodyConfig::default(),
-    )
-    .unwrap();
+    let mut c = FullBodyBalance::for_env(feet, 0.254, 157.0, control, observe, 1, config).unwrap();
     env.reset(Some(seed)).unwrap();
     let (od, nj, dt) = (env.spec().obs_dim(), env.spec().action_dim, env.spec().dt);
     let keys = env.spec().info_keys.clone();
@@ -131,7 +123,15 @@ fn run(
 }
 
 fn check(feet: Feet, control: Control, observe: ObserveMode, push: f64) {
-    let (survived, t) = run(feet, control, observe, push, 3.0, 1);
+    let (survived, t) = run(
+        feet,
+        control,
+        observe,
+        push,
+        3.0,
+        1,
+        FullBodyConfig::default(),
+    );
     eprintln!("{feet:?} {control:?} {push} N: survived {survived}, {t:.2} s");
     assert!(
         survived,
@@ -153,4 +153,23 @@ fn geta_feet_recover_from_a_40_newton_push() {
 #[test]
 fn geta_feet_recover_from_a_40_newton_push_under_position_control() {
     check(Feet::Geta, Control::Position, ObserveMode::Sensors, 40.0);
+}
+
+/// The position loop's slow mode: with the sagittal PID's K_i = 20 (tuned before the rapier root
+/// frame fix, 688e9ab) the cylinder and the pelvis rock with a ~5 s period and growing amplitude;
+/// on seeds 4 and 5 the robot fell after 6.7 s and 7.5 s. K_i = 40 damps it (`FullBodyConfig`).
+#[test]
+fn geta_feet_stay_up_8_s_under_position_control() {
+    for seed in [4, 5] {
+        let (survived, t) = run(
+            Feet::Geta,
+            Control::Position,
+            ObserveMode::Sensors,
+            40.0,
+            8.0,
+            seed,
+            FullBodyConfig::default(),
+        );
+        assert!(survived, "seed {seed}: fell after {t:.2} s");
+    }
 }

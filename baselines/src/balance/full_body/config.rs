@@ -66,9 +66,12 @@ pub struct FullBodyConfig {
     pub cop_margin: f64,
     /// Sagittal and lateral PIDs of the position mapping. Sagittal: R = 0.64 m/rad is the env's
     /// static COP shift per radian of both ankle servos (2 · 500 N·m/rad / 637.6 N of weight), and
-    /// K_i = 20 s⁻¹ removes the COP lag that otherwise lets the geta loop drift off in ~3 s
-    /// (measured on CylinderBalance-v0: K_i = 0 fell after 2.8-3.0 s, 10 after 4-6 s, 20 held 20 s
-    /// with a 40 N push on 4 of 4 seeds). Lateral: the print's form with our K_p.
+    /// K_i = 40 s⁻¹ removes the COP lag that otherwise lets the geta loop drift off. With too little
+    /// K_i the cylinder and the pelvis rock with a ~5 s period and growing amplitude until the
+    /// robot falls. Measured on CylinderBalance-v0 (geta, 40 N x 100 ms at a random time, 20 seeds
+    /// of 20 s): K_i = 20 held 16/20 before the rapier root frame fix (688e9ab) and 9/20 after it
+    /// (falls at 6-8 s), K_i = 40 and 60 held 20/20; K_i = 10 fell on 8 of 8 seeds in 3-5 s.
+    /// Lateral: the print's form with our K_p.
     pub pid_sagittal: PidGains,
     pub pid_lateral: PidGains,
 }
@@ -100,7 +103,7 @@ impl Default for FullBodyConfig {
             cop_margin: 0.8,
             pid_sagittal: PidGains {
                 kp: 0.5,
-                ki: 20.0,
+                ki: 40.0,
                 kd: 0.0,
                 r: 0.64,
             },
