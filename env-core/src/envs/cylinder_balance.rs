@@ -29,7 +29,9 @@
 //!   the loaded machine; rapier rebuilds the multibody mass matrix every substep).
 //! - **position: 1 substep, 30 Hz, damping ratio 10** (rapier's default for moving bodies). The PD
 //!   servos hold geta feet on these soft contacts (14/20 through a 40 N push over 6 s, 10/10 without
-//!   the first-step kick) and not on the stiff ones (1/20 at 6 / 150 Hz, with the kick).
+//!   the first-step kick; 97/100 over 20 s with the position PID's K_i = 40, see `FullBodyConfig`)
+//!   and not on the stiff ones (1/20 at 6 / 150 Hz, with the kick). Every contact at 60 Hz instead of
+//!   30 Hz did not help at K_i = 20 (9/20 over 20 s either way, falls earlier at 60 Hz).
 //!
 //! Further measurements (`cylinder_balance_measurements`, release, on the shared 2-core machine
 //! under load, so the absolute figures are pessimistic):
