@@ -1,35 +1,14 @@
 //! `FullBodyBalance::act` must not allocate: counted with a wrapping global allocator, per thread
 //! (the test harness's own threads allocate meanwhile).
 
+mod alloc_count;
+
 mod full_body_support;
 
+use alloc_count::allocations;
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::model::humanoid::Feet;
 use full_body_support::static_observation;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn allocations() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn act_does_not_allocate() {

@@ -2,41 +2,17 @@
 //! with a wrapping global allocator, with Algorithm 1 (with and without minimum forces) and the
 //! fall guard on.
 
+mod alloc_count;
+
+use alloc_count::allocations;
 use baselines::tracking::{FallGuard, Minimize, Reference, Tracker, TrackerConfig};
 use env_core::envs::cylinder_balance_pose::standing_pose;
 use env_core::mocap::ContactState;
 use env_core::model::humanoid::{humanoid, Feet, FEET_LINKS};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    // Only this test's thread counts: the harness's threads allocate at any time.
-    static COUNTED: Cell<bool> = const { Cell::new(false) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTED.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn step_does_not_allocate() {
     use ContactState::*;
-    COUNTED.with(|c| c.set(true));
     let robot = humanoid(Feet::Flat);
     let mut q = standing_pose(&robot, Feet::Flat, 0.254).unwrap();
     q[2] -= 0.508;
@@ -75,11 +51,11 @@ fn step_does_not_allocate() {
             step(&mut t, contacts);
         }
         for contacts in &patterns {
-            let before = ALLOCS.load(Ordering::SeqCst);
+            let before = allocations();
             for _ in 0..10 {
                 step(&mut t, contacts);
             }
-            let n = ALLOCS.load(Ordering::SeqCst) - before;
+            let n = allocations() - before;
             assert_eq!(
                 n, 0,
                 "{minimize:?} {contacts:?}: {n} allocations in 10 steps"

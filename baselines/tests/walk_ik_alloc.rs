@@ -1,40 +1,16 @@
 //! `WholeBodyIk::solve` must not allocate after construction: counted with a wrapping global
 //! allocator.
 
+mod alloc_count;
+
+use alloc_count::allocations;
 use baselines::walk::{IkSettings, IkTargets, WholeBodyIk};
 use env_core::dynamics::{forward_kinematics, Data};
 use env_core::model::humanoid::{humanoid, Feet};
 use env_core::model::BASE_NQ;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    // Only this test's thread counts: the harness's threads allocate at any time.
-    static COUNTED: Cell<bool> = const { Cell::new(false) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTED.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn solve_does_not_allocate() {
-    COUNTED.with(|c| c.set(true));
     let robot = humanoid(Feet::Flat);
     let mut nominal = robot.neutral();
     nominal[2] = 0.9;
@@ -63,12 +39,12 @@ fn solve_does_not_allocate() {
         pelvis: data.world_from_body[0].rotation,
     };
     ik.solve(&nominal, &targets).unwrap();
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut iterations = 0;
     for _ in 0..10 {
         iterations += ik.solve(&nominal, &targets).unwrap().iterations;
     }
-    assert_eq!(ALLOCS.load(Ordering::SeqCst), before);
+    assert_eq!(allocations(), before);
     // The solves did iterate (the start is not the solution).
     assert!(iterations >= 10, "{iterations}");
 }
