@@ -219,14 +219,37 @@ class SOCPTracker:
             one Rust call, GIL released).
         solver: ``"algorithm1"`` (default) or ``"clarabel"`` for step 1.
         minimize: ``None`` (default), ``"sum"`` or ``"max"``: also minimize the total contact force (§4.5.3).
+        fall_guard: blend the reference toward the clip's first frame when the centre of mass heads out of
+            the support polygon (§4.6.4), the guard of ``track_clip``.
+        moment_weight: step 1's weight of the base moment against its force, as in ``track_clip``.
     """
 
-    def __init__(self, env, solver: str = "algorithm1", minimize: str | None = None):
+    def __init__(
+        self,
+        env,
+        solver: str = "algorithm1",
+        minimize: str | None = None,
+        fall_guard: bool = False,
+        moment_weight: float = 1.0,
+    ):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != "geta/MocapTrack-v0":
             raise ValueError(f"SOCPTracker drives geta/MocapTrack-v0, got {env_id!r}")
-        self._native = _native.SocpTrackerPolicy(kwargs, num_envs, solver=solver, minimize=minimize)
+        if not isinstance(fall_guard, bool):
+            raise TypeError(f"fall_guard must be a bool, got {type(fall_guard).__name__}")
+        self._native = _native.SocpTrackerPolicy(
+            kwargs,
+            num_envs,
+            solver=solver,
+            minimize=minimize,
+            fall_guard=fall_guard,
+            moment_weight=float(moment_weight),
+        )
         self.num_envs = num_envs
+
+    def guard_weight(self, i: int = 0) -> float:
+        """The fall guard's blend weight of env ``i``'s last step (0: the clip, 1: its first frame)."""
+        return self._native.guard_weight(i)
 
     def contact_wrenches(self, i: int = 0) -> np.ndarray:
         """The optimized contact wrenches of env ``i``'s last step, shape (2, 6): left and right foot,

@@ -2,9 +2,11 @@
 //! `geta._native.track_clip` (one clip tracked end to end, with the evaluation's records).
 
 use crate::convert::kwargs_to_config;
-use baselines::tracking::evaluate::track_clip as run_clip;
+use baselines::tracking::evaluate::{clip_fall_guard, track_clip as run_clip};
 use baselines::tracking::policy::TrackerPolicy;
 use baselines::tracking::{Method, Minimize, TrackerConfig};
+use env_core::env::Configure as _;
+use env_core::envs::MocapTrackConfig;
 use numpy::ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -49,19 +51,45 @@ pub struct PySocpTrackerPolicy {
     inner: TrackerPolicy,
 }
 
+impl PySocpTrackerPolicy {
+    fn check_env(&self, i: usize) -> PyResult<()> {
+        if i >= self.inner.num_envs() {
+            return Err(PyValueError::new_err(format!(
+                "i must be < num_envs = {}, got {i}",
+                self.inner.num_envs()
+            )));
+        }
+        Ok(())
+    }
+}
+
 #[pymethods]
 impl PySocpTrackerPolicy {
+    /// `fall_guard` and `moment_weight` as in `track_clip`, which runs the same guard.
     #[new]
-    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None))]
+    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0))]
     fn new(
         env_kwargs: &Bound<'_, PyDict>,
         num_envs: usize,
         solver: &str,
         minimize: Option<&str>,
+        fall_guard: bool,
+        moment_weight: f64,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
-        let inner = TrackerPolicy::for_env(&kwargs, num_envs, config(solver, minimize)?)
-            .map_err(value_error)?;
+        let config = TrackerConfig {
+            moment_weight,
+            ..config(solver, minimize)?
+        };
+        config.validate().map_err(value_error)?;
+        let mut inner = TrackerPolicy::for_env(&kwargs, num_envs, config).map_err(value_error)?;
+        if fall_guard {
+            let frame_skip = MocapTrackConfig::from_kwargs(&kwargs)
+                .map_err(value_error)?
+                .frame_skip;
+            let guard = clip_fall_guard(&inner, frame_skip).map_err(value_error)?;
+            inner.set_fall_guard(Some(guard)).map_err(value_error)?;
+        }
         Ok(PySocpTrackerPolicy { inner })
     }
 
@@ -77,12 +105,7 @@ impl PySocpTrackerPolicy {
         py: Python<'py>,
         i: usize,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if i >= self.inner.num_envs() {
-            return Err(PyValueError::new_err(format!(
-                "i must be < num_envs = {}, got {i}",
-                self.inner.num_envs()
-            )));
-        }
+        self.check_env(i)?;
         let r = self.inner.tracker(i).last();
         let mut v = Vec::with_capacity(12);
         for f in 0..2 {
@@ -91,6 +114,12 @@ impl PySocpTrackerPolicy {
         Ok(Array2::from_shape_vec((2, 6), v)
             .expect("12 values")
             .into_pyarray(py))
+    }
+
+    /// The fall guard's blend weight of env `i`'s last step (0: the clip, 1: its first frame).
+    fn guard_weight(&self, i: usize) -> PyResult<f64> {
+        self.check_env(i)?;
+        Ok(self.inner.tracker(i).last().guard_weight())
     }
 
     /// Actions (num_envs × 25, scaled to [-1, 1]) for a batch of observations.

@@ -61,3 +61,25 @@ def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
     assert unguarded["time"][-1] < 5.0
     with pytest.raises(ValueError, match="moment_weight"):
         geta.baselines.track_clip(clip="cmu_02_05", moment_weight=-1.0)
+
+
+def test_the_guarded_policy_steps_as_track_clip_does():
+    # SOCPTracker(fall_guard=True) is the policy face of track_clip's guarded run: on the same env from the
+    # first frame its guard weights agree step for step, through the guard's first engagement (~1 s).
+    run = geta.baselines.track_clip(clip="cmu_02_05", fall_guard=True, moment_weight=0.2)
+    env = gym.make("geta/MocapTrack-v0", clip="cmu_02_05", start="beginning")
+    policy = geta.baselines.SOCPTracker(env, fall_guard=True, moment_weight=0.2)
+    obs, _ = env.reset(seed=0)
+    weights = []
+    for _ in range(750):
+        action, _ = policy.predict(obs)
+        weights.append(policy.guard_weight())
+        obs, *_ = env.step(action)
+    np.testing.assert_array_equal(weights, run["guard_weight"][:750])
+    assert max(weights) > 0.5
+    with pytest.raises(TypeError, match="fall_guard"):
+        geta.baselines.SOCPTracker(env, fall_guard=1)
+    with pytest.raises(ValueError, match="moment_weight"):
+        geta.baselines.SOCPTracker(env, moment_weight=-1.0)
+    with pytest.raises(ValueError, match="num_envs"):
+        policy.guard_weight(1)

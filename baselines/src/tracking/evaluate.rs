@@ -9,7 +9,7 @@ use env_core::envs::{MocapTrack, MocapTrackConfig, TrackStart};
 use env_core::model::humanoid::FEET_LINKS;
 
 use super::policy::{TrackerPolicy, TrackerPolicyError};
-use super::{FallGuard, TrackerConfig};
+use super::{ContactError, FallGuard, TrackerConfig};
 
 /// A recorded run; the per-step arrays have one entry per env step.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -42,6 +42,20 @@ pub const GUARD_T_HI: f64 = 3.0;
 pub const GUARD_RISE: f64 = 0.1;
 pub const GUARD_RELEASE: f64 = 5.0;
 
+/// The fall guard above for `policy`, toward its clip's first frame, on envs of `frame_skip`
+/// physics steps of 2 ms per env step (one control step each).
+pub fn clip_fall_guard(
+    policy: &TrackerPolicy,
+    frame_skip: usize,
+) -> Result<FallGuard, ContactError> {
+    let control_dt = 0.002 * frame_skip as f64;
+    FallGuard::new(policy.first_frame().to_vec(), GUARD_T_LO, GUARD_T_HI)?.with_rates(
+        GUARD_RISE,
+        GUARD_RELEASE,
+        control_dt,
+    )
+}
+
 /// Tracks the clip of env kwargs `kwargs` (start forced to the beginning) with the tracker;
 /// with `fall_guard`, blended toward the clip's first frame (a standing pose for the in-place
 /// clips) when the centre of mass heads out of the support polygon.
@@ -55,10 +69,7 @@ pub fn track_clip(
     let mut env = MocapTrack::new(env_config)?;
     let mut policy = TrackerPolicy::new(&env, 1, config)?;
     if fall_guard {
-        // One control step per env step of frame_skip physics steps of 2 ms.
-        let control_dt = 0.002 * env.config().frame_skip as f64;
-        let guard = FallGuard::new(policy.first_frame().to_vec(), GUARD_T_LO, GUARD_T_HI)?
-            .with_rates(GUARD_RISE, GUARD_RELEASE, control_dt)?;
+        let guard = clip_fall_guard(&policy, env.config().frame_skip)?;
         policy.set_fall_guard(Some(guard))?;
     }
     let feet = FEET_LINKS.map(|n| env.robot().link_index(n).expect("the humanoid has feet"));
