@@ -1,9 +1,10 @@
 //! `geta._native.LqrBalancePolicy`: the batched observer-based LQR balance loop.
 
+use crate::batch::{act_rows, contiguous};
 use crate::convert::kwargs_to_config;
 use baselines::policies::{LqrBalancePolicy, Weights};
 use nalgebra::DMatrix;
-use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -75,22 +76,11 @@ impl PyLqrBalancePolicy {
         obs: PyReadonlyArray2<'py, f32>,
         episode_start: PyReadonlyArray1<'py, bool>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let n = obs.shape()[0];
-        let obs = obs
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
-        let start = episode_start
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("episode_start must be a contiguous array"))?;
-        let out = PyArray2::<f32>::zeros(py, [n, self.action_dim], false);
-        {
-            let mut rw = out.readwrite();
-            let actions = rw.as_slice_mut().expect("a new array is contiguous");
-            let inner = &mut self.inner;
-            py.detach(|| inner.act(obs, start, actions))
-                .map_err(value_error)?;
-        }
-        Ok(out)
+        let start = contiguous(&episode_start, "episode_start")?;
+        let inner = &mut self.inner;
+        act_rows(py, &obs, self.action_dim, |obs, actions| {
+            inner.act(obs, start, actions)
+        })
     }
 }
 

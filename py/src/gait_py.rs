@@ -1,12 +1,13 @@
 //! `geta._native.CyclicGait` (the gait optimizer (3.35)) and `CyclicGaitPolicy` (the optimized gait
 //! plus maintenance on `CyclicGait-v0`). Registering this module also lets `make` build the env.
 
+use crate::batch::act_rows;
 use crate::convert::kwargs_to_config;
 use baselines::gait::{optimize, CyclicGaitPolicy, GaitConfig, Method, OptimizeOptions};
 use env_core::env::Configure;
 use env_core::envs::CyclicGaitConfig;
 use env_core::sim::models::impact::HipMass;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -205,18 +206,8 @@ impl PyCyclicGaitPolicy {
         py: Python<'py>,
         obs: PyReadonlyArray2<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let n = obs.shape()[0];
-        let obs = obs
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
-        let out = PyArray2::<f32>::zeros(py, [n, 5], false);
-        {
-            let mut rw = out.readwrite();
-            let actions = rw.as_slice_mut().expect("a new array is contiguous");
-            let inner = &mut self.inner;
-            py.detach(|| inner.act(obs, actions)).map_err(value_error)?;
-        }
-        Ok(out)
+        let inner = &mut self.inner;
+        act_rows(py, &obs, 5, |obs, actions| inner.act(obs, actions))
     }
 }
 

@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod baselines_py;
+mod batch;
 mod control_py;
 mod convert;
 mod envs_py;

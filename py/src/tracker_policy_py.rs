@@ -1,6 +1,7 @@
 //! `geta._native.SocpTrackerPolicy` (the ch. 4 tracker on a batch of `MocapTrack-v0` envs) and
 //! `geta._native.track_clip` (one clip tracked end to end, with the evaluation's records).
 
+use crate::batch::act_rows;
 use crate::convert::kwargs_to_config;
 use baselines::tracking::evaluate::{clip_fall_guard, track_clip as run_clip};
 use baselines::tracking::policy::TrackerPolicy;
@@ -8,9 +9,7 @@ use baselines::tracking::{Method, Minimize, TrackerConfig};
 use env_core::env::Configure as _;
 use env_core::envs::MocapTrackConfig;
 use numpy::ndarray::Array2;
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -128,18 +127,10 @@ impl PySocpTrackerPolicy {
         py: Python<'py>,
         obs: PyReadonlyArray2<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let n = obs.shape()[0];
-        let obs = obs
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
-        let out = PyArray2::<f32>::zeros(py, [n, self.inner.action_dim()], false);
-        {
-            let mut rw = out.readwrite();
-            let actions = rw.as_slice_mut().expect("a new array is contiguous");
-            let inner = &mut self.inner;
-            py.detach(|| inner.act(obs, actions)).map_err(value_error)?;
-        }
-        Ok(out)
+        let inner = &mut self.inner;
+        act_rows(py, &obs, inner.action_dim(), |obs, actions| {
+            inner.act(obs, actions)
+        })
     }
 }
 
