@@ -12,6 +12,7 @@ ENVS: dict[str, tuple[str, int]] = {
     "geta/SagittalCylinder-v0": ("geta.envs:SagittalCylinderEnv", 5000),
     "geta/FrontalBalance-v0": ("geta.envs:FrontalBalanceEnv", 5000),
     "geta/CylinderBalance-v0": ("geta.envs:CylinderBalanceEnv", 10000),  # 20 s at 2 ms
+    "geta/CylinderWalk-v0": ("geta.envs:CylinderWalkEnv", 20000),  # 40 s at 2 ms
     "geta/CyclicGait-v0": ("geta.envs:CyclicGaitEnv", 25000),
     # The clip's end truncates first; this only bounds a runaway loop (100 s at 2 ms).
     "geta/MocapTrack-v0": ("geta.envs:MocapTrackEnv", 50000),

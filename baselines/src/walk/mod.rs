@@ -5,12 +5,14 @@
 
 mod frontal;
 mod ik;
+mod policy;
 mod reference;
 mod states;
 mod swing;
 
 pub use frontal::{FrontalPlan, FrontalPlanner, MAX_FRAMES};
 pub use ik::{IkError, IkReport, IkSettings, IkTargets, WholeBodyIk, TASK_ROWS};
+pub use policy::{StaticWalk, WalkTrace};
 pub use reference::{StaticWalkReference, WalkError, WalkParams, WalkReference};
 pub use states::{Foot, FootPhase, StepMachine, StepSensors, StepThresholds};
 pub use swing::{FootPose, SwingPlan, SwingSegment};

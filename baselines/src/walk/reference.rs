@@ -16,6 +16,9 @@
 //!   moves the COM back between the feet, which loads S and ends e;
 //! - then S and P swap, so the new S is on top and the new P α behind it.
 //!
+//! A robot standing with its feet side by side on top ([`StaticWalkReference::side_by_side`])
+//! first makes a half step: from b, with no roll, S lands α behind P, which stays on top.
+//!
 //! The COM is held over the axis (x = 0) and the pelvis upright; its height is left to the IK.
 
 use super::ik::{rotation_log, IkError, IkReport, IkTargets, WholeBodyIk};
@@ -166,6 +169,8 @@ pub struct StaticWalkReference {
     lift_roll: f64,
     /// Roll of the completed steps (rad).
     rolled: f64,
+    /// In the half step of a side-by-side start (P on top, no roll).
+    half_step: bool,
     /// Frontal model state [y, θ, ẏ, θ̇], the COM goal, the plan u* and its next frame.
     frontal: Vector4<f64>,
     goal: f64,
@@ -218,6 +223,7 @@ impl StaticWalkReference {
             swing: None,
             lift_roll: 0.0,
             rolled: 0.0,
+            half_step: false,
             frontal: Vector4::zeros(),
             goal: 0.0,
             plan: DVector::zeros(0),
@@ -239,6 +245,24 @@ impl StaticWalkReference {
             },
             warm: q0.to_vec(),
         };
+        walk.solve(q0)?;
+        Ok(walk)
+    }
+
+    /// A walk from the feet side by side on top of the cylinder (the balance envs' start): a half
+    /// step from state b moves `first_swing` α behind the other foot, then the steps of [`Self::new`]
+    /// follow with the other foot swinging first.
+    pub fn side_by_side(
+        params: WalkParams,
+        planner: FrontalPlanner,
+        ik: WholeBodyIk,
+        q0: &[f64],
+        first_swing: Foot,
+    ) -> Result<Self, WalkError> {
+        let mut walk = Self::new(params, planner, ik, q0, first_swing)?;
+        walk.half_step = true;
+        walk.machine.phase = FootPhase::Shift;
+        walk.replan(walk.foot_y(walk.machine.support()))?;
         walk.solve(q0)?;
         Ok(walk)
     }
@@ -281,11 +305,23 @@ impl StaticWalkReference {
 
     /// φ of the current step.
     fn step_roll(&self) -> f64 {
+        if self.half_step {
+            return 0.0;
+        }
         match self.machine.phase {
             FootPhase::Roll | FootPhase::Shift => {
                 self.params.thresholds.alpha * min_jerk(self.step_time / self.params.roll_time)
             }
             _ => self.lift_roll,
+        }
+    }
+
+    /// P's polar angle: α behind S's φ, or on top in the half step.
+    fn support_angle(&self) -> f64 {
+        if self.half_step {
+            0.0
+        } else {
+            self.step_roll() - self.params.thresholds.alpha
         }
     }
 
@@ -317,11 +353,10 @@ impl StaticWalkReference {
 
     /// Feet targets, the frontal frame and the IK, from the warm start `q0`.
     fn solve(&mut self, q0: &[f64]) -> Result<(), WalkError> {
-        let alpha = self.params.thresholds.alpha;
         let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
         let phi = self.step_roll();
         let (s_beta, s_h, _) = self.swing_polar();
-        let support = self.foot_pose(phi - alpha, 0.0, self.foot_y(p_foot));
+        let support = self.foot_pose(self.support_angle(), 0.0, self.foot_y(p_foot));
         let swing = self.foot_pose(s_beta, s_h, self.foot_y(s_foot));
         let feet = match s_foot {
             Foot::Left => [swing, support],
@@ -364,6 +399,7 @@ impl StaticWalkReference {
         let new = self.machine.update(sensors, self.params.dt);
         if self.machine.steps != steps {
             self.rolled += self.lift_roll;
+            self.half_step = false;
             self.step_time = 0.0;
             self.swing = None;
         } else if new != phase {
@@ -371,12 +407,13 @@ impl StaticWalkReference {
                 FootPhase::Shift => self.replan(self.foot_y(self.machine.support()))?,
                 FootPhase::Lift => {
                     self.lift_roll = lift_roll;
+                    let support = self.support_angle();
                     let p = &self.params;
                     self.swing = Some(SwingPlan::new(
                         p.radius,
                         p.thresholds.lift_height,
                         lift_roll,
-                        lift_roll - p.thresholds.alpha,
+                        support,
                         p.thresholds.alpha,
                         p.swing_durations,
                     )?);
@@ -414,7 +451,7 @@ impl StaticWalkReference {
         let p_target = self.foot_pose(0.0, 0.0, self.foot_y(p_foot));
         let axis = Vector2::new(0.0, self.params.axis_height);
         let radial = Vector2::new(s_pose.translation.x, s_pose.translation.z) - axis;
-        let touchdown_x = self.params.radius * (self.lift_roll - 2.0 * alpha).sin();
+        let touchdown_x = self.params.radius * (self.support_angle() - alpha).sin();
         StepSensors {
             roll,
             support_pose_error: pose_error(p_pose, &p_target),

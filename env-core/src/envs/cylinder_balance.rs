@@ -367,7 +367,7 @@ impl CylinderBalance {
         &self.applied
     }
 
-    fn cylinder(&self) -> &RigidBody {
+    pub(crate) fn cylinder(&self) -> &RigidBody {
         let c = self
             .world
             .cylinder()
@@ -375,9 +375,23 @@ impl CylinderBalance {
         &self.world.physics.bodies[c.body]
     }
 
-    fn pelvis_tilt(&self) -> f64 {
+    pub(crate) fn pelvis_tilt(&self) -> f64 {
         let r = self.world.physics.bodies[self.humanoid.root_body()].rotation();
         (*r * Vector::Z).z.clamp(-1.0, 1.0).acos()
+    }
+
+    /// Normal force of each foot (left, right) on the cylinder in the last physics step (N).
+    pub(crate) fn contact_forces(&self) -> [f64; 2] {
+        self.contact
+    }
+
+    /// The push force acting now (N) and the simulated time (s).
+    pub(crate) fn push_now(&self) -> f64 {
+        self.push_now
+    }
+
+    pub(crate) fn time(&self) -> f64 {
+        self.time
     }
 
     /// Position-control torques from the encoder angles.

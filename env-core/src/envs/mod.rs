@@ -3,6 +3,7 @@
 
 mod cyclic_gait;
 mod cylinder_balance;
+mod cylinder_walk;
 mod draw;
 mod frontal_balance;
 mod mocap_track;
@@ -19,6 +20,7 @@ pub use cylinder_balance::{
     Observe as CylinderObserve, PushDirection, PHYSICS_DT, POSITION_CONTACT, POSITION_SUBSTEPS,
     TORQUE_CONTACT, TORQUE_SUBSTEPS,
 };
+pub use cylinder_walk::{Command as WalkCommand, CylinderWalk, CylinderWalkConfig};
 pub use frontal_balance::{FrontalBalance, FrontalConfig};
 pub use mocap_track::{
     load_robot as tracking_robot, MocapTrack, MocapTrackConfig, Start as TrackStart, TrackObserve,
@@ -32,10 +34,11 @@ use crate::env::{ConfigValue, Configure, Env, EnvError};
 use crate::render::{Camera, RenderError, Renderer, Scene, View, WorldFrame};
 
 /// Every env id geta registers.
-pub const ENV_IDS: [&str; 5] = [
+pub const ENV_IDS: [&str; 6] = [
     SagittalCylinder::ID,
     FrontalBalance::ID,
     CylinderBalance::ID,
+    CylinderWalk::ID,
     CyclicGait::ID,
     MocapTrack::ID,
 ];
@@ -48,6 +51,7 @@ pub fn make(id: &str, kwargs: &[(String, ConfigValue)]) -> Result<Box<dyn Env>, 
         }
         FrontalBalance::ID => Box::new(FrontalBalance::new(FrontalConfig::from_kwargs(kwargs)?)?),
         CylinderBalance::ID => Box::new(CylinderBalance::from_kwargs(kwargs)?),
+        CylinderWalk::ID => Box::new(CylinderWalk::from_kwargs(kwargs)?),
         MocapTrack::ID => Box::new(MocapTrack::from_kwargs(kwargs)?),
         CyclicGait::ID => Box::new(CyclicGait::from_config(CyclicGaitConfig::from_kwargs(
             kwargs,

@@ -177,3 +177,58 @@ fn a_swing_foot_that_keeps_its_load_is_never_lifted() {
     assert!((s - expected).amax() < 1e-12, "{s}");
     assert!((r.step_roll - alpha).abs() < 1e-15);
 }
+
+#[test]
+fn a_side_by_side_start_makes_a_half_step_without_roll_then_rolls_alpha_per_step() {
+    let robot = humanoid(Feet::Flat);
+    let params = WalkParams::default();
+    let mut q0 = crouch(&robot);
+    q0[2] += params.axis_height + params.radius;
+    let ik = WholeBodyIk::new(&robot, &q0, IkSettings::default()).unwrap();
+    let mut w =
+        StaticWalkReference::side_by_side(params, planner(params.dt), ik, &q0, Foot::Left).unwrap();
+    // Both feet on top, level, at ±feet_y: the pose the balance envs start in.
+    let r = w.reference().clone();
+    assert_eq!(
+        (r.phase, r.swing, r.steps),
+        (FootPhase::Shift, Foot::Left, 0)
+    );
+    let top = params.axis_height + params.radius;
+    for (f, y) in [(0, params.feet_y), (1, -params.feet_y)] {
+        let p = r.feet[f].translation;
+        assert!((p - Vector3::new(0.0, y, top)).amax() < 1e-12, "{p}");
+        assert!((r.feet[f].rotation - Matrix3::identity()).amax() < 1e-12);
+    }
+    let mut ends = vec![];
+    let mut landing = None;
+    for _ in 0..8000 {
+        let sensors = w.ideal_sensors();
+        let before = w.reference().clone();
+        let r = w.tick(&sensors).unwrap().clone();
+        if r.steps > before.steps {
+            ends.push(r.roll);
+            if landing.is_none() {
+                // The half step's S landed α behind P, which stayed on top.
+                landing = Some((before.feet, before.swing));
+            }
+        }
+        if r.steps == 3 {
+            break;
+        }
+    }
+    assert_eq!(ends.len(), 3, "{ends:?}");
+    assert!(ends[0].abs() < 1e-15, "the half step rolled {}", ends[0]);
+    for pair in ends.windows(2) {
+        assert!((pair[1] - pair[0] - 0.1).abs() < 1e-12, "{ends:?}");
+    }
+    let (feet, swing) = landing.unwrap();
+    let alpha: f64 = 0.1;
+    let (s, p) = if swing == Foot::Left { (0, 1) } else { (1, 0) };
+    assert!(feet[p].translation.x.abs() < 1e-12);
+    let expected_x = -params.radius * alpha.sin();
+    assert!(
+        (feet[s].translation.x - expected_x).abs() < 1e-9,
+        "{}",
+        feet[s].translation
+    );
+}
