@@ -377,6 +377,26 @@ class FullBodyBalance:
         self, obs: npt.NDArray[np.float32], episode_start: npt.NDArray[np.bool_]
     ) -> npt.NDArray[np.float32]: ...
 
+class StaticWalk:
+    """The static walk of each env in a CylinderWalk-v0 batch, on the full-body balance controller."""
+
+    def __init__(
+        self,
+        feet: str = "geta",
+        cylinder_radius: float = 0.254,
+        cylinder_mass: float = 157.0,
+        roll_per_step: float = 0.1,
+        control: str = "position",
+        observe: str = "sensors",
+        num_envs: int = 1,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    def trace(self, i: int) -> dict[str, Any]: ...
+    def act(
+        self, obs: npt.NDArray[np.float32], episode_start: npt.NDArray[np.bool_]
+    ) -> npt.NDArray[np.float32]: ...
+
 # Cyclic gait (baselines::gait).
 class CyclicGaitResult:
     @property

@@ -323,3 +323,56 @@ class FullBodyBalance:
         loops at the measured configuration; without it, the first call of each env starts an episode.
         """
         return _act_with_starts(self, observation, episode_start), state
+
+
+CYLINDER_WALK = "geta/CylinderWalk-v0"
+# The env kwargs the walk's model depends on, with the env's documented defaults.
+_WALK_KWARGS = {
+    "feet": "geta",
+    "cylinder_radius": 0.254,
+    "cylinder_mass": 157.0,
+    "control": "position",
+    "observe": "sensors",
+}
+
+
+class StaticWalk:
+    """The static walk of Zheng's chapter 3 (§3.3, spec §7.1) for ``geta/CylinderWalk-v0``, in Rust.
+
+    Per control step: the foot state machine (states a-e, contact-force triggers) advances on the
+    measured feet, the swing foot's F/T force and the cylinder roll; the frontal COM planner (3.1)-(3.5),
+    the swing trajectory and the whole-body IK give the reference pose, COM and COP; and the full-body
+    balance controller of chapter 2 tracks them: the sagittal LQR on the support foot's configuration
+    about the reference's, the frontal LQR on the planned COM, and the position mapping (2.30) onto
+    the ankles of the feet in support, on top of the reference pose. Runs only under
+    ``control="position"``. Status: it does not walk yet (see ``evals/reports/static_walk.md``).
+
+    Args:
+        env: a ``geta/CylinderWalk-v0`` env, a vector env of its kind, or a wrapper of either. Its
+            ``feet``, ``cylinder_radius``, ``cylinder_mass``, ``control``, ``observe`` and
+            ``roll_per_step`` kwargs configure the walk (``speed`` is not supported: ``ValueError``).
+    """
+
+    def __init__(self, env):
+        env_id, kwargs, num_envs = _env_identity(env)
+        if env_id != CYLINDER_WALK:
+            raise ValueError(f"StaticWalk supports {CYLINDER_WALK}, got {env_id!r}")
+        if "speed" in kwargs:
+            raise ValueError("StaticWalk walks a roll per step: make the env with roll_per_step, not speed")
+        model = {k: kwargs.get(k, default) for k, default in _WALK_KWARGS.items()}
+        roll = float(kwargs.get("roll_per_step", 0.1))
+        self._native = _native.StaticWalk(num_envs=num_envs, roll_per_step=roll, **model)
+        self.num_envs = num_envs
+        self._started = np.zeros(num_envs, dtype=bool)
+
+    def trace(self, i: int = 0) -> dict:
+        """Env ``i``'s last step: measured and reference COM and COP, desired COP, phase (0-4: a-e)."""
+        return self._native.trace(i)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """SB3's signature: returns ``(action, state)``; ``state`` is unused (the walk lives in Rust).
+
+        ``episode_start[i]`` true starts env i's walk from its measured pose; without it, the first
+        call of each env starts one.
+        """
+        return _act_with_starts(self, observation, episode_start), state

@@ -14,6 +14,7 @@ mod model_py;
 mod tracker_policy_py;
 mod tracking_py;
 mod vector_py;
+mod walk_py;
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -28,5 +29,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gait_py::register(m)?;
     tracker_policy_py::register(m)?;
     full_body_py::register(m)?;
+    walk_py::register(m)?;
     Ok(())
 }

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import geta  # noqa: F401  (registers the envs)
+import geta
 
 ENV = "geta/CylinderWalk-v0"
 
@@ -47,3 +47,31 @@ def test_spaces_info_and_time_limit():
 def test_bad_kwargs_raise_value_error_naming_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=name):
         gym.make(ENV, **kwargs)
+
+
+def test_static_walk_starts_by_shifting_toward_the_support_foot():
+    env = gym.make(ENV)
+    policy = geta.baselines.StaticWalk(env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(600):
+        action, _ = policy.predict(obs)
+        assert action.shape == (25,) and action.dtype == np.float32
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not (terminated or truncated)
+    trace = policy.trace()
+    # State b of the half step: the planned COM heads for the right (support) foot, y < 0.
+    assert trace["phase"] == 1 and trace["steps"] == 0
+    assert trace["reference_com"][1] < -0.01
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "match"),
+    [
+        ("geta/CylinderBalance-v0", {}, "CylinderWalk"),
+        (ENV, {"speed": 0.05}, "roll_per_step"),
+        (ENV, {"control": "torque"}, "position"),
+    ],
+)
+def test_static_walk_rejects_what_it_cannot_walk(env_id, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        geta.baselines.StaticWalk(gym.make(env_id, **kwargs))

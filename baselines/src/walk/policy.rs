@@ -35,6 +35,22 @@ use nalgebra::{RowVector4, Vector2, Vector3};
 
 /// What one env's last step measured and aimed at (world frame of the estimate; the reference's
 /// COM and COP moved into it).
+/// How long the start pose is held before the walk starts (s).
+const SETTLE_TIME: f64 = 0.3;
+/// Bound of the COM correction (m), and its PD gains (1, s). Measured on the default env (geta,
+/// position control, seed 0, 40 s, shift ratio 0.7): without the correction the half step fell
+/// sideways in 1.3-1.8 s, with K_p = 1, K_d = 0.1 in 1.8 s, with K_p = 2, K_d = 0.2 at 7.4 s.
+const MAX_COM_OFFSET: f64 = 0.05;
+const COM_KP: f64 = 2.0;
+const COM_KD: f64 = 0.2;
+/// The frontal shift (s), how far toward P's centre it goes (see [`WalkParams::shift_ratio`]) and
+/// how far S's target rises meanwhile ([`WalkParams::unload_height`]). Same runs: at ratio 0.5 or
+/// 0.6 without unloading the robot stood 40 s and S kept > 20 N (the servos press it down); at 0.7
+/// and 1.0 it fell sideways; 0.6 with 1 cm unloads S after 11.8 s, and it falls in the lift.
+const SHIFT_TIME: f64 = 1.0;
+const SHIFT_RATIO: f64 = 0.6;
+const UNLOAD_HEIGHT: f64 = 0.01;
+
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WalkTrace {
     pub com: Vector3<f64>,
@@ -57,6 +73,10 @@ struct EnvWalk {
     pid: [PositionMapping; 2],
     /// Whether the last step used both feet's COP plane.
     double: bool,
+    /// Time since the episode started (s).
+    time: f64,
+    /// Reference minus measured COM (x, y) of the last step.
+    com_error: Vector2<f64>,
     trace: WalkTrace,
 }
 
@@ -132,6 +152,8 @@ impl StaticWalk {
                 PositionMapping::new(config.pid_lateral, config.dt),
             ],
             double: true,
+            time: 0.0,
+            com_error: Vector2::zeros(),
             trace: WalkTrace::default(),
         };
         Ok(StaticWalk {
@@ -220,13 +242,21 @@ impl StaticWalk {
         q0[2] += r0 - centre.z;
         let ik = WholeBodyIk::new(&g.robot, &q0, IkSettings::default())?;
         let soles = [0, 1].map(|f| ik_sole_pose(g, est, f).translation);
-        let rel = |p: &Vector3<f64>| Vector2::new(p.x - centre.x, p.z - centre.z).norm();
+        let rel = |p: &Vector3<f64>| Vector2::new(p.x - centre.x, p.z - centre.z);
+        let polar = |f: usize| {
+            let r = rel(&soles[f]);
+            r.x.atan2(r.y) - est.alphas[f]
+        };
         let params = WalkParams {
-            radius: 0.5 * (rel(&soles[0]) + rel(&soles[1])),
+            radius: 0.5 * (rel(&soles[0]).norm() + rel(&soles[1]).norm()),
+            sole_angle: 0.5 * (polar(0) + polar(1)),
             axis_height: r0,
             feet_y: 0.5 * (soles[0].y - soles[1].y),
             dt: self.config.dt,
             thresholds: self.thresholds,
+            shift_time: SHIFT_TIME,
+            shift_ratio: SHIFT_RATIO,
+            unload_height: UNLOAD_HEIGHT,
             ..WalkParams::default()
         };
         let st = &mut self.envs[i];
@@ -285,7 +315,27 @@ impl StaticWalk {
         });
         let swing_force = st.obs.ft_force[s].z;
         let sensors = walk.sensors_from(&soles, swing_force, est.alphas[p] + alpha);
-        let reference = walk.tick(&sensors)?.clone();
+        st.time = if start { 0.0 } else { st.time + cfg.dt };
+        // The ankle F/T read nothing before the first physics step: hold the start pose until
+        // the contacts have settled.
+        // The servos let the body sag: move the IK's COM target against the measured COM error
+        // (a PD on the COM over the feet, in the axis frame).
+        let com_axis = est.com + to_axis;
+        let err = Vector2::new(before.com.x - com_axis.x, before.com.y - com_axis.y);
+        let rate = if start {
+            Vector2::zeros()
+        } else {
+            (err - st.com_error) / cfg.dt
+        };
+        st.com_error = err;
+        // Lateral only: the sagittal loop owns x.
+        let offset = Vector2::new(0.0, COM_KP * err.y + COM_KD * rate.y);
+        walk.set_com_offset(offset.map(|v| v.clamp(-MAX_COM_OFFSET, MAX_COM_OFFSET)))?;
+        let reference = if st.time < SETTLE_TIME {
+            before
+        } else {
+            walk.tick(&sensors)?.clone()
+        };
 
         // The sagittal measurement: P's configuration minus the reference pose's.
         let config = |points: [Vector3<f64>; 2], alphas: [f64; 2], com: &Vector3<f64>| {
@@ -304,7 +354,10 @@ impl StaticWalk {
         );
         measured.sagittal(g.feet, &mut self.y);
         planned.sagittal(g.feet, &mut self.y_ref);
-        for (y, r) in self.y.iter_mut().zip(&self.y_ref) {
+        // The angles follow the reference; the leg length l keeps the model's nominal l0 (the
+        // IK's posture sets it only loosely).
+        let angles = self.y.len() - 1;
+        for (y, r) in self.y.iter_mut().zip(&self.y_ref).take(angles) {
             *y -= r;
         }
         let frontal_y = [est.cop.y, est.com.y];

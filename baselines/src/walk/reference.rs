@@ -66,10 +66,21 @@ pub struct WalkParams {
     pub axis_height: f64,
     /// Lateral distance of each foot from the walk's centre line y = 0 (m; left at +y).
     pub feet_y: f64,
+    /// Polar angle (rad) of the sole point of a level foot resting on top: 0 when the contact is
+    /// under the ankle (flat soles); the geta's teeth straddle the top ahead of the ankle, which
+    /// puts the sole point behind it. A foot at β is this pose turned β about the axis.
+    pub sole_angle: f64,
     /// Duration of the roll of state a (s).
     pub roll_time: f64,
     /// Horizon of each frontal plan (s), and its weight w of (3.5).
     pub shift_time: f64,
+    /// Fraction of P's lateral offset the COM shifts to in b: below 1 keeps it inside P's sole
+    /// with a margin toward the inner edge when the servos let the body sag outward.
+    pub shift_ratio: f64,
+    /// How far S's target rises off the cylinder over the shift (m, reached after `shift_time`):
+    /// under position control the servos, not the force weights of (2.28), must unload S. 0 keeps
+    /// it on the surface.
+    pub unload_height: f64,
     pub frontal_weight: f64,
     /// Lift, swing and touchdown durations (s).
     pub swing_durations: [f64; 3],
@@ -85,8 +96,11 @@ impl Default for WalkParams {
             radius: 0.254,
             axis_height: 0.254,
             feet_y: 0.09,
+            sole_angle: 0.0,
             roll_time: 0.6,
             shift_time: 0.6,
+            shift_ratio: 1.0,
+            unload_height: 0.0,
             frontal_weight: 0.1,
             swing_durations: [0.3, 0.5, 0.3],
             dt: 0.005,
@@ -103,6 +117,7 @@ impl WalkParams {
             ("feet_y", self.feet_y),
             ("roll_time", self.roll_time),
             ("shift_time", self.shift_time),
+            ("shift_ratio", self.shift_ratio),
             ("frontal_weight", self.frontal_weight),
             ("lift_duration", self.swing_durations[0]),
             ("swing_duration", self.swing_durations[1]),
@@ -115,6 +130,18 @@ impl WalkParams {
                     reason: format!("must be a finite number > 0, got {v}"),
                 });
             }
+        }
+        if !(self.unload_height.is_finite() && self.unload_height >= 0.0) {
+            return Err(ControlError::InvalidValue {
+                name: "unload_height",
+                reason: format!(
+                    "must be a finite height >= 0 (m), got {}",
+                    self.unload_height
+                ),
+            });
+        }
+        if !self.sole_angle.is_finite() {
+            return Err(ControlError::NonFinite { name: "sole_angle" });
         }
         if !self.axis_height.is_finite() {
             return Err(ControlError::NonFinite {
@@ -161,8 +188,9 @@ pub struct StaticWalkReference {
     machine: StepMachine,
     /// Robot weight m g (N), for the ideal contact forces.
     weight: f64,
-    /// Time since the step started (a) and since lift-off (c), s.
+    /// Time since the step started (a), since the shift started (b) and since lift-off (c), s.
     step_time: f64,
+    shift_elapsed: f64,
     swing_time: f64,
     swing: Option<SwingPlan>,
     /// φ at lift-off: the step's roll.
@@ -171,6 +199,8 @@ pub struct StaticWalkReference {
     rolled: f64,
     /// In the half step of a side-by-side start (P on top, no roll).
     half_step: bool,
+    /// Added to the IK's COM target (x, y), not to the plan (closed-loop correction).
+    com_offset: Vector2<f64>,
     /// Frontal model state [y, θ, ẏ, θ̇], the COM goal, the plan u* and its next frame.
     frontal: Vector4<f64>,
     goal: f64,
@@ -219,11 +249,13 @@ impl StaticWalkReference {
             machine,
             weight,
             step_time: 0.0,
+            shift_elapsed: 0.0,
             swing_time: 0.0,
             swing: None,
             lift_roll: 0.0,
             rolled: 0.0,
             half_step: false,
+            com_offset: Vector2::zeros(),
             frontal: Vector4::zeros(),
             goal: 0.0,
             plan: DVector::zeros(0),
@@ -262,7 +294,7 @@ impl StaticWalkReference {
         let mut walk = Self::new(params, planner, ik, q0, first_swing)?;
         walk.half_step = true;
         walk.machine.phase = FootPhase::Shift;
-        walk.replan(walk.foot_y(walk.machine.support()))?;
+        walk.replan(walk.params.shift_ratio * walk.foot_y(walk.machine.support()))?;
         walk.solve(q0)?;
         Ok(walk)
     }
@@ -286,6 +318,16 @@ impl StaticWalkReference {
         Ok(())
     }
 
+    /// Moves the IK's COM target by `offset` (x, y; m) from the next tick on, leaving the plan and
+    /// the reported reference COM alone: a controller's correction for what its servos give.
+    pub fn set_com_offset(&mut self, offset: Vector2<f64>) -> Result<(), WalkError> {
+        if offset.iter().any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite { name: "offset" }.into());
+        }
+        self.com_offset = offset;
+        Ok(())
+    }
+
     fn foot_y(&self, foot: Foot) -> f64 {
         match foot {
             Foot::Left => self.params.feet_y,
@@ -296,7 +338,7 @@ impl StaticWalkReference {
     /// The sole-point pose at polar angle β and height h above the cylinder.
     fn foot_pose(&self, beta: f64, h: f64, y: f64) -> Se3 {
         let rho = self.params.radius + h;
-        let (s, c) = beta.sin_cos();
+        let (s, c) = (beta + self.params.sole_angle).sin_cos();
         Se3::new(
             Rotation3::from_axis_angle(&Vector3::y_axis(), beta).into_inner(),
             Vector3::new(rho * s, y, self.params.axis_height + rho * c),
@@ -334,6 +376,10 @@ impl StaticWalkReference {
                 let h = pose.position.norm() - plan.radius;
                 (beta, h, self.swing_time >= plan.duration())
             }
+            None if self.machine.phase == FootPhase::Shift => {
+                let ramp = min_jerk(self.shift_elapsed / self.params.shift_time);
+                (self.step_roll(), self.params.unload_height * ramp, false)
+            }
             None => (self.step_roll(), 0.0, false),
         }
     }
@@ -369,7 +415,7 @@ impl StaticWalkReference {
         self.frame += 1;
         let targets = IkTargets {
             feet,
-            com: Vector3::new(0.0, u, 0.0),
+            com: Vector3::new(self.com_offset.x, u + self.com_offset.y, 0.0),
             com_height: false,
             pelvis: Matrix3::identity(),
         };
@@ -393,6 +439,9 @@ impl StaticWalkReference {
         let (phase, steps) = (self.machine.phase, self.machine.steps);
         let lift_roll = self.step_roll();
         self.step_time += self.params.dt;
+        if phase == FootPhase::Shift {
+            self.shift_elapsed += self.params.dt;
+        }
         if self.swing.is_some() {
             self.swing_time += self.params.dt;
         }
@@ -404,7 +453,10 @@ impl StaticWalkReference {
             self.swing = None;
         } else if new != phase {
             match new {
-                FootPhase::Shift => self.replan(self.foot_y(self.machine.support()))?,
+                FootPhase::Shift => {
+                    self.shift_elapsed = 0.0;
+                    self.replan(self.params.shift_ratio * self.foot_y(self.machine.support()))?
+                }
                 FootPhase::Lift => {
                     self.lift_roll = lift_roll;
                     let support = self.support_angle();
@@ -451,7 +503,8 @@ impl StaticWalkReference {
         let p_target = self.foot_pose(0.0, 0.0, self.foot_y(p_foot));
         let axis = Vector2::new(0.0, self.params.axis_height);
         let radial = Vector2::new(s_pose.translation.x, s_pose.translation.z) - axis;
-        let touchdown_x = self.params.radius * (self.support_angle() - alpha).sin();
+        let touchdown_x =
+            self.params.radius * (self.support_angle() - alpha + self.params.sole_angle).sin();
         StepSensors {
             roll,
             support_pose_error: pose_error(p_pose, &p_target),

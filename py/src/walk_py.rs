@@ -1,0 +1,137 @@
+//! `geta._native.StaticWalk`: the batched static walk of Ch. 3 (§3.3) on the full-body balance
+//! controller, for `geta/CylinderWalk-v0` (baselines::walk::StaticWalk).
+
+use baselines::balance::full_body::FullBodyConfig;
+use baselines::walk::StaticWalk;
+use env_core::model::humanoid::Feet;
+use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+#[pyclass(name = "StaticWalk", module = "geta._native")]
+pub struct PyStaticWalk {
+    inner: StaticWalk,
+    obs_dim: usize,
+    obs: Vec<f64>,
+    actions: Vec<f64>,
+}
+
+#[pymethods]
+impl PyStaticWalk {
+    #[new]
+    #[pyo3(signature = (feet="geta", cylinder_radius=0.254, cylinder_mass=157.0, roll_per_step=0.1, control="position", observe="sensors", num_envs=1))]
+    fn new(
+        feet: &str,
+        cylinder_radius: f64,
+        cylinder_mass: f64,
+        roll_per_step: f64,
+        control: &str,
+        observe: &str,
+        num_envs: usize,
+    ) -> PyResult<Self> {
+        let feet = Feet::parse(feet).map_err(value_error)?;
+        if control != "position" {
+            return Err(PyValueError::new_err(format!(
+                "control must be \"position\" (the static walk runs on the position mapping (2.30)), got {control:?}"
+            )));
+        }
+        let obs_dim = match observe {
+            "sensors" => 72,
+            "privileged" => 91,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "observe must be \"sensors\" or \"privileged\", got {other:?}"
+                )))
+            }
+        };
+        let inner = StaticWalk::new(
+            feet,
+            cylinder_radius,
+            cylinder_mass,
+            roll_per_step,
+            num_envs,
+            FullBodyConfig::default(),
+        )
+        .map_err(value_error)?;
+        Ok(PyStaticWalk {
+            inner,
+            obs_dim,
+            obs: Vec::new(),
+            actions: Vec::new(),
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    /// Env `i`'s last step: measured COM and COP, the reference COM and COP, the desired COP (world
+    /// of the controller's estimate), the phase (0-4 for states a-e), the reference's completed steps
+    /// and its commanded roll (rad).
+    fn trace<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        if i >= self.inner.num_envs() {
+            return Err(PyValueError::new_err(format!(
+                "i must be < num_envs = {}, got {i}",
+                self.inner.num_envs()
+            )));
+        }
+        let t = self.inner.trace(i);
+        let d = PyDict::new(py);
+        d.set_item("com", t.com.as_slice().to_vec())?;
+        d.set_item("cop", t.cop.as_slice().to_vec())?;
+        d.set_item("reference_com", t.reference_com.as_slice().to_vec())?;
+        d.set_item("reference_cop", t.reference_cop.as_slice().to_vec())?;
+        d.set_item("desired_cop", t.desired_cop.as_slice().to_vec())?;
+        d.set_item("phase", t.phase.map_or(-1, |p| p as i64))?;
+        d.set_item("steps", t.steps)?;
+        d.set_item("roll", t.roll)?;
+        Ok(d)
+    }
+
+    /// Actions (num_envs × 25, in [-1, 1]) for a batch of observations (num_envs × obs_dim).
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f32>,
+        episode_start: PyReadonlyArray1<'py, bool>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (n, od, ad) = (self.inner.num_envs(), self.obs_dim, self.inner.action_dim());
+        if obs.shape() != [n, od] {
+            return Err(PyValueError::new_err(format!(
+                "obs must have shape ({n}, {od}), got {:?}",
+                obs.shape()
+            )));
+        }
+        let obs = obs
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
+        let start = episode_start
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("episode_start must be a contiguous array"))?;
+        self.obs.clear();
+        self.obs.extend(obs.iter().map(|&x| f64::from(x)));
+        self.actions.resize(n * ad, 0.0);
+        let (inner, o, a) = (&mut self.inner, &self.obs, &mut self.actions);
+        py.detach(|| inner.act(o, od, start, a))
+            .map_err(value_error)?;
+        let out = PyArray2::<f32>::zeros(py, [n, ad], false);
+        {
+            let mut rw = out.readwrite();
+            let dst = rw.as_slice_mut().expect("a new array is contiguous");
+            for (d, s) in dst.iter_mut().zip(&self.actions) {
+                *d = *s as f32;
+            }
+        }
+        Ok(out)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyStaticWalk>()
+}
