@@ -124,6 +124,30 @@ def main() -> None:
         "changes (a roll, b shift, c lift, d swing, e touchdown). The first step is the half step from "
         "the feet side by side (no roll).",
         "",
+        "## Findings (issue 6 work, 15:00-16:00 UTC; `cargo test -p baselines --test walk_closed_loop "
+        "-- --ignored --nocapture`, `GETA_DEBUG=1` for a trace)",
+        "",
+        "- **Not met:** no episode makes the 10 steps of 0.1 ± 0.01 rad. The half step from the start pose "
+        "(COM shift onto the right foot, lift, swing α behind, touchdown) completes in the closed loop "
+        "(seed 0: at 2.05 s here; at 6.07 s in the Rust test build, whose rounding differs: the loop is "
+        "marginal, so trajectories part); the robot then falls within ~0.8 s of the first roll (state a), "
+        "the COM running past the reference sideways and the body pitching.",
+        "- The env's step counter also counts the swing foot's taps on the cylinder while it hangs low in "
+        "the lift (off ≥ `min_swing_time` = 50 ms, then touching), so the table's steps are not all "
+        "completed steps of the gait; the controller's own count (`trace()['steps']`) is 1 at the fall.",
+        "- What it took to get the half step, each measured on seed 0 (values in "
+        "`baselines/src/walk/policy.rs`): the geta sole point sits behind the ankle (the teeth straddle "
+        "the top ahead of it: `WalkParams::sole_angle` = −0.27 rad), without which the reference's θ2 "
+        "was 0.15 rad off the measured one and the cylinder rolled away; the F/T read zero before the "
+        "first physics step, so the start pose is held 0.3 s; the PD servos sag ~1 cm per 75 N, so the "
+        "IK's COM target gets a lateral PD correction, S's target rises 2 cm over the shift, the lift "
+        "target is 6 cm with a 3 cm trigger, and the swing plan waits for the machine's triggers; the "
+        "lateral ankle PID runs in single support only (in double support it rolled the feet onto "
+        "opposite edges and S kept ~40% of the weight).",
+        "- Open: the sagittal loop lets the cylinder drift ~0.1 rad during the half step (the geta "
+        "LQR's weight on θ0 is small), which a per-step roll of 0.1 ± 0.01 rad cannot afford; and the "
+        "lateral balance during the roll (state a), when the COM returns from the old support foot.",
+        "",
     ]
     REPORTS.mkdir(exist_ok=True)
     plot(results[0]["trace"], REPORTS / "static_walk.png")

@@ -36,7 +36,7 @@ fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
         traces.push(*t);
         if debug && (t.phase != phase || step % 100 == 0) {
             eprintln!(
-                "t {:.3} {:?} ref steps {} roll {:.3} | env steps {} roll {:.4} cyl {:.4} tilt {:.3} F {:.0} {:.0} | COM y {:.3} ref {:.3} COP y {:.3} ref {:.3} | COP x {:.3} des {:.3} COM x {:.3}",
+                "t {:.3} {:?} ref steps {} roll {:.3} | env steps {} roll {:.4} cyl {:.4} tilt {:.3} F {:.0} {:.0} | COM y {:.3} ref {:.3} COP y {:.3} ref {:.3} | COP x {:.3} des {:.3} COM x {:.3} FT {:.0} {:.0}",
                 info[key("time")],
                 t.phase,
                 t.steps,
@@ -54,6 +54,8 @@ fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
                 t.cop.x,
                 t.desired_cop.x,
                 t.com.x,
+                obs[62],
+                obs[68],
             );
             phase = t.phase;
         }

@@ -345,7 +345,9 @@ class StaticWalk:
     balance controller of chapter 2 tracks them: the sagittal LQR on the support foot's configuration
     about the reference's, the frontal LQR on the planned COM, and the position mapping (2.30) onto
     the ankles of the feet in support, on top of the reference pose. Runs only under
-    ``control="position"``. Status: it does not walk yet (see ``evals/reports/static_walk.md``).
+    ``control="position"``. Status: it does not walk yet. With geta feet it completes the half step
+    from the start pose (shift, lift, swing, touchdown) and falls in the first roll
+    (``evals/reports/static_walk.md``).
 
     Args:
         env: a ``geta/CylinderWalk-v0`` env, a vector env of its kind, or a wrapper of either. Its

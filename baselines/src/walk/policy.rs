@@ -10,8 +10,12 @@
 //!   regulates the error about the moving reference instead of pulling the walk back to its start;
 //! - frontal: the LQR's COP reference is the planner's reference COM u_k, the input of (3.1), so
 //!   the loop reproduces the planned COP;
-//! - the desired COP (2.12)-(2.15) and its lateral part go through the position mapping (2.30)
-//!   onto the ankles of the feet in support, on top of the reference pose's joint targets.
+//! - the desired COP (2.12)-(2.15) goes through the position mapping (2.30) onto the ankle pitch
+//!   of the feet in support, and its lateral part onto P's ankle roll in single support, on top
+//!   of the reference pose's joint targets;
+//! - ours, for the compliance of the PD servos: a PD on the lateral COM error moves the IK's COM
+//!   target, S's target rises over the shift (b) so that the servos unload it, and S's F/T force
+//!   is low-passed before the machine reads it.
 //!
 //! The COP plane is both feet's while S is loaded (a, b) and P's from lift-off (c-e); the PIDs
 //! restart when it changes, their initial COP the measured one.
@@ -37,6 +41,8 @@ use nalgebra::{RowVector4, Vector2, Vector3};
 /// COM and COP moved into it).
 /// How long the start pose is held before the walk starts (s).
 const SETTLE_TIME: f64 = 0.3;
+/// Time constant of the F/T normal-force filter (s).
+const FORCE_FILTER_TIME: f64 = 0.05;
 /// Bound of the COM correction (m), and its PD gains (1, s). Measured on the default env (geta,
 /// position control, seed 0, 40 s, shift ratio 0.7): without the correction the half step fell
 /// sideways in 1.3-1.8 s, with K_p = 1, K_d = 0.1 in 1.8 s, with K_p = 2, K_d = 0.2 at 7.4 s.
@@ -44,12 +50,16 @@ const MAX_COM_OFFSET: f64 = 0.05;
 const COM_KP: f64 = 2.0;
 const COM_KD: f64 = 0.2;
 /// The frontal shift (s), how far toward P's centre it goes (see [`WalkParams::shift_ratio`]) and
-/// how far S's target rises meanwhile ([`WalkParams::unload_height`]). Same runs: at ratio 0.5 or
-/// 0.6 without unloading the robot stood 40 s and S kept > 20 N (the servos press it down); at 0.7
-/// and 1.0 it fell sideways; 0.6 with 1 cm unloads S after 11.8 s, and it falls in the lift.
+/// how far S's target rises meanwhile ([`WalkParams::unload_height`]). Same runs: with the lateral
+/// ankle PID on in double support, ratio 0.5-0.6 stood 40 s with S loaded, 0.7-1.0 fell sideways;
+/// with it off there, ratio 0.8 and 2 cm unload S after ~4.7 s.
 const SHIFT_TIME: f64 = 1.0;
-const SHIFT_RATIO: f64 = 0.6;
-const UNLOAD_HEIGHT: f64 = 0.01;
+const SHIFT_RATIO: f64 = 0.8;
+const UNLOAD_HEIGHT: f64 = 0.02;
+/// S's lift target (m) and how close to it counts as lifted: the servos leave the measured foot
+/// about half the target (a 3 cm target never reached the 2.5 cm trigger).
+const LIFT_HEIGHT: f64 = 0.06;
+const LIFT_REACH: f64 = 0.03;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WalkTrace {
@@ -77,6 +87,8 @@ struct EnvWalk {
     time: f64,
     /// Reference minus measured COM (x, y) of the last step.
     com_error: Vector2<f64>,
+    /// Low-passed F/T normal force of each foot (N).
+    normal_force: [f64; 2],
     trace: WalkTrace,
 }
 
@@ -113,6 +125,8 @@ impl StaticWalk {
         config.validate()?;
         let thresholds = StepThresholds {
             alpha,
+            lift_height: LIFT_HEIGHT,
+            reach_tol: LIFT_REACH,
             ..StepThresholds::default()
         };
         thresholds.validate()?;
@@ -154,6 +168,7 @@ impl StaticWalk {
             double: true,
             time: 0.0,
             com_error: Vector2::zeros(),
+            normal_force: [0.0; 2],
             trace: WalkTrace::default(),
         };
         Ok(StaticWalk {
@@ -313,7 +328,14 @@ impl StaticWalk {
             let m = ik_sole_pose(g, est, f);
             Se3::new(m.rotation, m.translation + to_axis)
         });
-        let swing_force = st.obs.ft_force[s].z;
+        // The contacts jitter: a single low reading must not lift S (first-order low-pass).
+        let k = (cfg.dt / FORCE_FILTER_TIME).min(1.0);
+        for f in 0..2 {
+            let now = st.obs.ft_force[f].z;
+            let old = st.normal_force[f];
+            st.normal_force[f] = if start { now } else { old + k * (now - old) };
+        }
+        let swing_force = st.normal_force[s];
         let sensors = walk.sensors_from(&soles, swing_force, est.alphas[p] + alpha);
         st.time = if start { 0.0 } else { st.time + cfg.dt };
         // The ankle F/T read nothing before the first physics step: hold the start pose until
@@ -403,7 +425,14 @@ impl StaticWalk {
         st.double = double;
         let pitch = st.pid[0].rotation(s_des, s_now);
         // A positive roll about +x lifts the foot's left edge, moving the COP right.
-        let roll = -st.pid[1].rotation(lat_des, lat);
+        // Lateral COP through the ankle rolls in single support only: in double support rolling
+        // both feet puts each one's COP on an opposite edge, which kept S carrying ~40% of the
+        // weight over the COM shift (measured from the F/T), so it never lifted.
+        let roll = if double {
+            0.0
+        } else {
+            -st.pid[1].rotation(lat_des, lat)
+        };
         let loaded = |f: usize| double || f == p;
         for j in 0..g.num_joints() {
             let mut target = reference.q[BASE_NQ + j];

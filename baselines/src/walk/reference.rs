@@ -16,6 +16,9 @@
 //!   moves the COM back between the feet, which loads S and ends e;
 //! - then S and P swap, so the new S is on top and the new P α behind it.
 //!
+//! The swing plan is timed but waits for the machine: it does not run past the end of the segment
+//! the machine is in, so a foot slower than planned holds at the top of its lift.
+//!
 //! A robot standing with its feet side by side on top ([`StaticWalkReference::side_by_side`])
 //! first makes a half step: from b, with no roll, S lands α behind P, which stays on top.
 //!
@@ -446,6 +449,15 @@ impl StaticWalkReference {
             self.swing_time += self.params.dt;
         }
         let new = self.machine.update(sensors, self.params.dt);
+        // The swing plan waits for the machine: it does not run past the end of the segment the
+        // machine is in (a foot that rises slower than planned holds at the top of the lift).
+        let d = self.params.swing_durations;
+        let segment_end = match new {
+            FootPhase::Lift => d[0],
+            FootPhase::Swing => d[0] + d[1],
+            _ => f64::INFINITY,
+        };
+        self.swing_time = self.swing_time.min(segment_end);
         if self.machine.steps != steps {
             self.rolled += self.lift_roll;
             self.half_step = false;
@@ -474,8 +486,12 @@ impl StaticWalkReference {
                 _ => {}
             }
         }
-        // Once S has landed, the COM returns between the feet, loading S (state e's exit).
-        if self.swing_polar().2 && self.goal != 0.0 {
+        // Once S has landed in e, the COM returns between the feet, loading S (e's exit). Not
+        // before e: a swing plan that ran out of time while the machine still waits for its
+        // triggers (a foot that did not rise as planned) must not take the COM off P.
+        // A step that the contacts ended first (S loaded before its plan landed) returns it too.
+        let landed = self.machine.phase == FootPhase::TouchDown && self.swing_polar().2;
+        if (landed || self.machine.steps != steps) && self.goal != 0.0 {
             self.replan(0.0)?;
         }
         self.warm.copy_from_slice(&self.out.q);
