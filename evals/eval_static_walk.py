@@ -144,6 +144,10 @@ def main() -> None:
         "target is 6 cm with a 3 cm trigger, and the swing plan waits for the machine's triggers; the "
         "lateral ankle PID runs in single support only (in double support it rolled the feet onto "
         "opposite edges and S kept ~40% of the weight).",
+        "- A scan of `StaticWalk(env, settings=...)` (com_kp/com_kd 3/0.3 and 4/0.4, shift_time 1 and "
+        "1.5 s, shift_ratio 0.8 and 0.9, unload_height 2 and 3 cm; seeds 0-2, 30 s) did no better: every "
+        "run fell within 2.4-8.1 s with at most the half step done, the cylinder rolling back 0.03-0.69 rad "
+        "over it.",
         "- Open: the sagittal loop lets the cylinder drift ~0.1 rad during the half step (the geta "
         "LQR's weight on θ0 is small), which a per-step roll of 0.1 ± 0.01 rad cannot afford; and the "
         "lateral balance during the roll (state a), when the COM returns from the old support foot.",

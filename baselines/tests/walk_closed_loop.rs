@@ -2,7 +2,7 @@
 //! cylinder roll, not the controller's, judge the walk. `GETA_DEBUG=1` prints every phase change.
 
 use baselines::balance::full_body::FullBodyConfig;
-use baselines::walk::{FootPhase, StaticWalk, WalkTrace};
+use baselines::walk::{FootPhase, StaticWalk, WalkSettings, WalkTrace};
 use env_core::env::{ConfigValue, Env};
 use env_core::envs::CylinderWalk;
 use env_core::model::humanoid::Feet;
@@ -12,8 +12,16 @@ use env_core::model::humanoid::Feet;
 fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
     let kwargs: Vec<(String, ConfigValue)> = vec![];
     let mut env = CylinderWalk::from_kwargs(&kwargs).unwrap();
-    let mut c =
-        StaticWalk::new(Feet::Geta, 0.254, 157.0, 0.1, 1, FullBodyConfig::default()).unwrap();
+    let mut c = StaticWalk::new(
+        Feet::Geta,
+        0.254,
+        157.0,
+        0.1,
+        1,
+        FullBodyConfig::default(),
+        WalkSettings::default(),
+    )
+    .unwrap();
     env.reset(Some(seed)).unwrap();
     let (od, nj, dt) = (env.spec().obs_dim(), env.spec().action_dim, env.spec().dt);
     let keys = env.spec().info_keys.clone();
@@ -97,16 +105,40 @@ fn the_walk_starts_by_shifting_the_com_over_the_support_foot() {
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let e = StaticWalk::new(Feet::Geta, 0.254, 157.0, 0.1, 0, FullBodyConfig::default())
-        .unwrap_err()
-        .to_string();
+    let e = StaticWalk::new(
+        Feet::Geta,
+        0.254,
+        157.0,
+        0.1,
+        0,
+        FullBodyConfig::default(),
+        WalkSettings::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("num_envs"), "{e}");
-    let e = StaticWalk::new(Feet::Geta, 0.254, 157.0, -0.1, 1, FullBodyConfig::default())
-        .unwrap_err()
-        .to_string();
+    let e = StaticWalk::new(
+        Feet::Geta,
+        0.254,
+        157.0,
+        -0.1,
+        1,
+        FullBodyConfig::default(),
+        WalkSettings::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("alpha"), "{e}");
-    let mut c =
-        StaticWalk::new(Feet::Geta, 0.254, 157.0, 0.1, 1, FullBodyConfig::default()).unwrap();
+    let mut c = StaticWalk::new(
+        Feet::Geta,
+        0.254,
+        157.0,
+        0.1,
+        1,
+        FullBodyConfig::default(),
+        WalkSettings::default(),
+    )
+    .unwrap();
     let mut a = vec![0.0; 25];
     let e = c
         .act(&[0.0; 10], 72, &[true], &mut a)

@@ -389,6 +389,7 @@ class StaticWalk:
         control: str = "position",
         observe: str = "sensors",
         num_envs: int = 1,
+        settings: dict[str, float] | None = None,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...

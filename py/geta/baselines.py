@@ -353,9 +353,13 @@ class StaticWalk:
         env: a ``geta/CylinderWalk-v0`` env, a vector env of its kind, or a wrapper of either. Its
             ``feet``, ``cylinder_radius``, ``cylinder_mass``, ``control``, ``observe`` and
             ``roll_per_step`` kwargs configure the walk (``speed`` is not supported: ``ValueError``).
+        settings: overrides of ``WalkSettings::default()`` by field name (``com_kp``, ``com_kd``,
+            ``max_com_offset``, ``shift_time``, ``shift_ratio``, ``unload_height``, ``roll_time``,
+            ``lift_height``, ``lift_reach``, ``settle_time``, ``force_filter_time``); an unknown key is
+            a ``ValueError`` that lists the known ones.
     """
 
-    def __init__(self, env):
+    def __init__(self, env, settings: dict[str, float] | None = None):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != CYLINDER_WALK:
             raise ValueError(f"StaticWalk supports {CYLINDER_WALK}, got {env_id!r}")
@@ -363,7 +367,7 @@ class StaticWalk:
             raise ValueError("StaticWalk walks a roll per step: make the env with roll_per_step, not speed")
         model = {k: kwargs.get(k, default) for k, default in _WALK_KWARGS.items()}
         roll = float(kwargs.get("roll_per_step", 0.1))
-        self._native = _native.StaticWalk(num_envs=num_envs, roll_per_step=roll, **model)
+        self._native = _native.StaticWalk(num_envs=num_envs, roll_per_step=roll, settings=settings, **model)
         self.num_envs = num_envs
         self._started = np.zeros(num_envs, dtype=bool)
 

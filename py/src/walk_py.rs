@@ -2,7 +2,7 @@
 //! controller, for `geta/CylinderWalk-v0` (baselines::walk::StaticWalk).
 
 use baselines::balance::full_body::FullBodyConfig;
-use baselines::walk::StaticWalk;
+use baselines::walk::{StaticWalk, WalkSettings};
 use env_core::model::humanoid::Feet;
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -24,7 +24,8 @@ pub struct PyStaticWalk {
 #[pymethods]
 impl PyStaticWalk {
     #[new]
-    #[pyo3(signature = (feet="geta", cylinder_radius=0.254, cylinder_mass=157.0, roll_per_step=0.1, control="position", observe="sensors", num_envs=1))]
+    #[pyo3(signature = (feet="geta", cylinder_radius=0.254, cylinder_mass=157.0, roll_per_step=0.1, control="position", observe="sensors", num_envs=1, settings=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         feet: &str,
         cylinder_radius: f64,
@@ -33,7 +34,20 @@ impl PyStaticWalk {
         control: &str,
         observe: &str,
         num_envs: usize,
+        settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let mut walk_settings = WalkSettings::default();
+        if let Some(d) = settings {
+            for (k, v) in d.iter() {
+                let key: String = k
+                    .extract()
+                    .map_err(|_| PyValueError::new_err("settings keys must be strings"))?;
+                let value: f64 = v.extract().map_err(|_| {
+                    PyValueError::new_err(format!("settings[{key:?}] must be a number"))
+                })?;
+                walk_settings.set(&key, value).map_err(value_error)?;
+            }
+        }
         let feet = Feet::parse(feet).map_err(value_error)?;
         if control != "position" {
             return Err(PyValueError::new_err(format!(
@@ -56,6 +70,7 @@ impl PyStaticWalk {
             roll_per_step,
             num_envs,
             FullBodyConfig::default(),
+            walk_settings,
         )
         .map_err(value_error)?;
         Ok(PyStaticWalk {

@@ -75,3 +75,11 @@ def test_static_walk_starts_by_shifting_toward_the_support_foot():
 def test_static_walk_rejects_what_it_cannot_walk(env_id, kwargs, match):
     with pytest.raises(ValueError, match=match):
         geta.baselines.StaticWalk(gym.make(env_id, **kwargs))
+
+
+@pytest.mark.parametrize(
+    ("settings", "match"), [({"gain": 1.0}, "shift_ratio"), ({"shift_time": 0.0}, "shift_time")]
+)
+def test_static_walk_settings_errors_name_the_key(settings, match):
+    with pytest.raises(ValueError, match=match):
+        geta.baselines.StaticWalk(gym.make(ENV), settings=settings)

@@ -7,6 +7,7 @@ mod frontal;
 mod ik;
 mod policy;
 mod reference;
+mod settings;
 mod states;
 mod swing;
 
@@ -14,5 +15,6 @@ pub use frontal::{FrontalPlan, FrontalPlanner, MAX_FRAMES};
 pub use ik::{IkError, IkReport, IkSettings, IkTargets, WholeBodyIk, TASK_ROWS};
 pub use policy::{StaticWalk, WalkTrace};
 pub use reference::{StaticWalkReference, WalkError, WalkParams, WalkReference};
+pub use settings::WalkSettings;
 pub use states::{Foot, FootPhase, StepMachine, StepSensors, StepThresholds};
 pub use swing::{FootPose, SwingPlan, SwingSegment};

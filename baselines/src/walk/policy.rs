@@ -23,7 +23,7 @@
 use super::{
     Foot, FootPhase, FrontalPlanner, IkSettings, StaticWalkReference, WalkError, WalkParams,
 };
-use super::{StepThresholds, WholeBodyIk};
+use super::{StepThresholds, WalkSettings, WholeBodyIk};
 use crate::balance::full_body::{
     measure_configuration, CylinderParams, FullBodyConfig, HumanoidGeometry, Observation,
     PositionMapping, SimplifiedModels, StateEstimate,
@@ -39,28 +39,6 @@ use nalgebra::{RowVector4, Vector2, Vector3};
 
 /// What one env's last step measured and aimed at (world frame of the estimate; the reference's
 /// COM and COP moved into it).
-/// How long the start pose is held before the walk starts (s).
-const SETTLE_TIME: f64 = 0.3;
-/// Time constant of the F/T normal-force filter (s).
-const FORCE_FILTER_TIME: f64 = 0.05;
-/// Bound of the COM correction (m), and its PD gains (1, s). Measured on the default env (geta,
-/// position control, seed 0, 40 s, shift ratio 0.7): without the correction the half step fell
-/// sideways in 1.3-1.8 s, with K_p = 1, K_d = 0.1 in 1.8 s, with K_p = 2, K_d = 0.2 at 7.4 s.
-const MAX_COM_OFFSET: f64 = 0.05;
-const COM_KP: f64 = 2.0;
-const COM_KD: f64 = 0.2;
-/// The frontal shift (s), how far toward P's centre it goes (see [`WalkParams::shift_ratio`]) and
-/// how far S's target rises meanwhile ([`WalkParams::unload_height`]). Same runs: with the lateral
-/// ankle PID on in double support, ratio 0.5-0.6 stood 40 s with S loaded, 0.7-1.0 fell sideways;
-/// with it off there, ratio 0.8 and 2 cm unload S after ~4.7 s.
-const SHIFT_TIME: f64 = 1.0;
-const SHIFT_RATIO: f64 = 0.8;
-const UNLOAD_HEIGHT: f64 = 0.02;
-/// S's lift target (m) and how close to it counts as lifted: the servos leave the measured foot
-/// about half the target (a 3 cm target never reached the 2.5 cm trigger).
-const LIFT_HEIGHT: f64 = 0.06;
-const LIFT_REACH: f64 = 0.03;
-
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WalkTrace {
     pub com: Vector3<f64>,
@@ -98,6 +76,7 @@ pub struct StaticWalk {
     cylinder: CylinderParams,
     models: SimplifiedModels,
     config: FullBodyConfig,
+    settings: WalkSettings,
     thresholds: StepThresholds,
     geta_cop: Option<GetaCopModel>,
     data: Data,
@@ -115,6 +94,7 @@ impl StaticWalk {
         alpha: f64,
         num_envs: usize,
         config: FullBodyConfig,
+        settings: WalkSettings,
     ) -> Result<Self, ControlError> {
         if num_envs == 0 {
             return Err(ControlError::InvalidValue {
@@ -123,10 +103,11 @@ impl StaticWalk {
             });
         }
         config.validate()?;
+        settings.validate()?;
         let thresholds = StepThresholds {
             alpha,
-            lift_height: LIFT_HEIGHT,
-            reach_tol: LIFT_REACH,
+            lift_height: settings.lift_height,
+            reach_tol: settings.lift_reach,
             ..StepThresholds::default()
         };
         thresholds.validate()?;
@@ -178,6 +159,7 @@ impl StaticWalk {
             cylinder,
             models,
             config,
+            settings,
             thresholds,
             geta_cop,
             y: vec![0.0; k],
@@ -269,9 +251,10 @@ impl StaticWalk {
             feet_y: 0.5 * (soles[0].y - soles[1].y),
             dt: self.config.dt,
             thresholds: self.thresholds,
-            shift_time: SHIFT_TIME,
-            shift_ratio: SHIFT_RATIO,
-            unload_height: UNLOAD_HEIGHT,
+            shift_time: self.settings.shift_time,
+            shift_ratio: self.settings.shift_ratio,
+            unload_height: self.settings.unload_height,
+            roll_time: self.settings.roll_time,
             ..WalkParams::default()
         };
         let st = &mut self.envs[i];
@@ -329,7 +312,8 @@ impl StaticWalk {
             Se3::new(m.rotation, m.translation + to_axis)
         });
         // The contacts jitter: a single low reading must not lift S (first-order low-pass).
-        let k = (cfg.dt / FORCE_FILTER_TIME).min(1.0);
+        let set = &self.settings;
+        let k = (cfg.dt / set.force_filter_time).min(1.0);
         for f in 0..2 {
             let now = st.obs.ft_force[f].z;
             let old = st.normal_force[f];
@@ -351,9 +335,10 @@ impl StaticWalk {
         };
         st.com_error = err;
         // Lateral only: the sagittal loop owns x.
-        let offset = Vector2::new(0.0, COM_KP * err.y + COM_KD * rate.y);
-        walk.set_com_offset(offset.map(|v| v.clamp(-MAX_COM_OFFSET, MAX_COM_OFFSET)))?;
-        let reference = if st.time < SETTLE_TIME {
+        let offset = Vector2::new(0.0, set.com_kp * err.y + set.com_kd * rate.y);
+        let bound = set.max_com_offset;
+        walk.set_com_offset(offset.map(|v| v.clamp(-bound, bound)))?;
+        let reference = if st.time < set.settle_time {
             before
         } else {
             walk.tick(&sensors)?.clone()
