@@ -89,6 +89,11 @@ PELVIS = {
     SAGITTAL: ({"feet": "flat", "push_force": 0.0, "reset_noise_scale": 0.02}, sagittal_mass),
     "geta/FrontalBalance-v0": ({"push_force": 0.0, "reset_noise_scale": 0.02}, frontal_mass),
     "geta/CylinderBalance-v0": ({"observe": "privileged"}, full_body_pelvis),
+    # CylinderBalance-v0's defaults (flat feet, torque control: the zero action is no torque).
+    "geta/CylinderWalk-v0": (
+        {"observe": "privileged", "control": "torque", "feet": "flat"},
+        full_body_pelvis,
+    ),
     "geta/CyclicGait-v0": ({}, gait_mass),
     # Without the translucent reference ghost, which tints the robot's pixels.
     "geta/MocapTrack-v0": (
