@@ -16,6 +16,12 @@
 //!   moves the COM back between the feet, which loads S and ends e;
 //! - then S and P swap, so the new S is on top and the new P α behind it.
 //!
+//! The swing plan is timed but waits for the machine: it does not run past the end of the segment
+//! the machine is in, so a foot slower than planned holds at the top of its lift.
+//!
+//! A robot standing with its feet side by side on top ([`StaticWalkReference::side_by_side`])
+//! first makes a half step: from b, with no roll, S lands α behind P, which stays on top.
+//!
 //! The COM is held over the axis (x = 0) and the pelvis upright; its height is left to the IK.
 
 use super::ik::{rotation_log, IkError, IkReport, IkTargets, WholeBodyIk};
@@ -63,10 +69,21 @@ pub struct WalkParams {
     pub axis_height: f64,
     /// Lateral distance of each foot from the walk's centre line y = 0 (m; left at +y).
     pub feet_y: f64,
+    /// Polar angle (rad) of the sole point of a level foot resting on top: 0 when the contact is
+    /// under the ankle (flat soles); the geta's teeth straddle the top ahead of the ankle, which
+    /// puts the sole point behind it. A foot at β is this pose turned β about the axis.
+    pub sole_angle: f64,
     /// Duration of the roll of state a (s).
     pub roll_time: f64,
     /// Horizon of each frontal plan (s), and its weight w of (3.5).
     pub shift_time: f64,
+    /// Fraction of P's lateral offset the COM shifts to in b: below 1 keeps it inside P's sole
+    /// with a margin toward the inner edge when the servos let the body sag outward.
+    pub shift_ratio: f64,
+    /// How far S's target rises off the cylinder over the shift (m, reached after `shift_time`):
+    /// under position control the servos, not the force weights of (2.28), must unload S. 0 keeps
+    /// it on the surface.
+    pub unload_height: f64,
     pub frontal_weight: f64,
     /// Lift, swing and touchdown durations (s).
     pub swing_durations: [f64; 3],
@@ -82,8 +99,11 @@ impl Default for WalkParams {
             radius: 0.254,
             axis_height: 0.254,
             feet_y: 0.09,
+            sole_angle: 0.0,
             roll_time: 0.6,
             shift_time: 0.6,
+            shift_ratio: 1.0,
+            unload_height: 0.0,
             frontal_weight: 0.1,
             swing_durations: [0.3, 0.5, 0.3],
             dt: 0.005,
@@ -100,6 +120,7 @@ impl WalkParams {
             ("feet_y", self.feet_y),
             ("roll_time", self.roll_time),
             ("shift_time", self.shift_time),
+            ("shift_ratio", self.shift_ratio),
             ("frontal_weight", self.frontal_weight),
             ("lift_duration", self.swing_durations[0]),
             ("swing_duration", self.swing_durations[1]),
@@ -112,6 +133,18 @@ impl WalkParams {
                     reason: format!("must be a finite number > 0, got {v}"),
                 });
             }
+        }
+        if !(self.unload_height.is_finite() && self.unload_height >= 0.0) {
+            return Err(ControlError::InvalidValue {
+                name: "unload_height",
+                reason: format!(
+                    "must be a finite height >= 0 (m), got {}",
+                    self.unload_height
+                ),
+            });
+        }
+        if !self.sole_angle.is_finite() {
+            return Err(ControlError::NonFinite { name: "sole_angle" });
         }
         if !self.axis_height.is_finite() {
             return Err(ControlError::NonFinite {
@@ -158,14 +191,19 @@ pub struct StaticWalkReference {
     machine: StepMachine,
     /// Robot weight m g (N), for the ideal contact forces.
     weight: f64,
-    /// Time since the step started (a) and since lift-off (c), s.
+    /// Time since the step started (a), since the shift started (b) and since lift-off (c), s.
     step_time: f64,
+    shift_elapsed: f64,
     swing_time: f64,
     swing: Option<SwingPlan>,
     /// φ at lift-off: the step's roll.
     lift_roll: f64,
     /// Roll of the completed steps (rad).
     rolled: f64,
+    /// In the half step of a side-by-side start (P on top, no roll).
+    half_step: bool,
+    /// Added to the IK's COM target (x, y), not to the plan (closed-loop correction).
+    com_offset: Vector2<f64>,
     /// Frontal model state [y, θ, ẏ, θ̇], the COM goal, the plan u* and its next frame.
     frontal: Vector4<f64>,
     goal: f64,
@@ -214,10 +252,13 @@ impl StaticWalkReference {
             machine,
             weight,
             step_time: 0.0,
+            shift_elapsed: 0.0,
             swing_time: 0.0,
             swing: None,
             lift_roll: 0.0,
             rolled: 0.0,
+            half_step: false,
+            com_offset: Vector2::zeros(),
             frontal: Vector4::zeros(),
             goal: 0.0,
             plan: DVector::zeros(0),
@@ -243,6 +284,24 @@ impl StaticWalkReference {
         Ok(walk)
     }
 
+    /// A walk from the feet side by side on top of the cylinder (the balance envs' start): a half
+    /// step from state b moves `first_swing` α behind the other foot, then the steps of [`Self::new`]
+    /// follow with the other foot swinging first.
+    pub fn side_by_side(
+        params: WalkParams,
+        planner: FrontalPlanner,
+        ik: WholeBodyIk,
+        q0: &[f64],
+        first_swing: Foot,
+    ) -> Result<Self, WalkError> {
+        let mut walk = Self::new(params, planner, ik, q0, first_swing)?;
+        walk.half_step = true;
+        walk.machine.phase = FootPhase::Shift;
+        walk.replan(walk.params.shift_ratio * walk.foot_y(walk.machine.support()))?;
+        walk.solve(q0)?;
+        Ok(walk)
+    }
+
     pub fn params(&self) -> &WalkParams {
         &self.params
     }
@@ -262,6 +321,16 @@ impl StaticWalkReference {
         Ok(())
     }
 
+    /// Moves the IK's COM target by `offset` (x, y; m) from the next tick on, leaving the plan and
+    /// the reported reference COM alone: a controller's correction for what its servos give.
+    pub fn set_com_offset(&mut self, offset: Vector2<f64>) -> Result<(), WalkError> {
+        if offset.iter().any(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite { name: "offset" }.into());
+        }
+        self.com_offset = offset;
+        Ok(())
+    }
+
     fn foot_y(&self, foot: Foot) -> f64 {
         match foot {
             Foot::Left => self.params.feet_y,
@@ -272,7 +341,7 @@ impl StaticWalkReference {
     /// The sole-point pose at polar angle β and height h above the cylinder.
     fn foot_pose(&self, beta: f64, h: f64, y: f64) -> Se3 {
         let rho = self.params.radius + h;
-        let (s, c) = beta.sin_cos();
+        let (s, c) = (beta + self.params.sole_angle).sin_cos();
         Se3::new(
             Rotation3::from_axis_angle(&Vector3::y_axis(), beta).into_inner(),
             Vector3::new(rho * s, y, self.params.axis_height + rho * c),
@@ -281,11 +350,23 @@ impl StaticWalkReference {
 
     /// φ of the current step.
     fn step_roll(&self) -> f64 {
+        if self.half_step {
+            return 0.0;
+        }
         match self.machine.phase {
             FootPhase::Roll | FootPhase::Shift => {
                 self.params.thresholds.alpha * min_jerk(self.step_time / self.params.roll_time)
             }
             _ => self.lift_roll,
+        }
+    }
+
+    /// P's polar angle: α behind S's φ, or on top in the half step.
+    fn support_angle(&self) -> f64 {
+        if self.half_step {
+            0.0
+        } else {
+            self.step_roll() - self.params.thresholds.alpha
         }
     }
 
@@ -297,6 +378,10 @@ impl StaticWalkReference {
                 let beta = pose.position.x.atan2(pose.position.y);
                 let h = pose.position.norm() - plan.radius;
                 (beta, h, self.swing_time >= plan.duration())
+            }
+            None if self.machine.phase == FootPhase::Shift => {
+                let ramp = min_jerk(self.shift_elapsed / self.params.shift_time);
+                (self.step_roll(), self.params.unload_height * ramp, false)
             }
             None => (self.step_roll(), 0.0, false),
         }
@@ -317,11 +402,10 @@ impl StaticWalkReference {
 
     /// Feet targets, the frontal frame and the IK, from the warm start `q0`.
     fn solve(&mut self, q0: &[f64]) -> Result<(), WalkError> {
-        let alpha = self.params.thresholds.alpha;
         let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
         let phi = self.step_roll();
         let (s_beta, s_h, _) = self.swing_polar();
-        let support = self.foot_pose(phi - alpha, 0.0, self.foot_y(p_foot));
+        let support = self.foot_pose(self.support_angle(), 0.0, self.foot_y(p_foot));
         let swing = self.foot_pose(s_beta, s_h, self.foot_y(s_foot));
         let feet = match s_foot {
             Foot::Left => [swing, support],
@@ -334,7 +418,7 @@ impl StaticWalkReference {
         self.frame += 1;
         let targets = IkTargets {
             feet,
-            com: Vector3::new(0.0, u, 0.0),
+            com: Vector3::new(self.com_offset.x, u + self.com_offset.y, 0.0),
             com_height: false,
             pelvis: Matrix3::identity(),
         };
@@ -358,25 +442,42 @@ impl StaticWalkReference {
         let (phase, steps) = (self.machine.phase, self.machine.steps);
         let lift_roll = self.step_roll();
         self.step_time += self.params.dt;
+        if phase == FootPhase::Shift {
+            self.shift_elapsed += self.params.dt;
+        }
         if self.swing.is_some() {
             self.swing_time += self.params.dt;
         }
         let new = self.machine.update(sensors, self.params.dt);
+        // The swing plan waits for the machine: it does not run past the end of the segment the
+        // machine is in (a foot that rises slower than planned holds at the top of the lift).
+        let d = self.params.swing_durations;
+        let segment_end = match new {
+            FootPhase::Lift => d[0],
+            FootPhase::Swing => d[0] + d[1],
+            _ => f64::INFINITY,
+        };
+        self.swing_time = self.swing_time.min(segment_end);
         if self.machine.steps != steps {
             self.rolled += self.lift_roll;
+            self.half_step = false;
             self.step_time = 0.0;
             self.swing = None;
         } else if new != phase {
             match new {
-                FootPhase::Shift => self.replan(self.foot_y(self.machine.support()))?,
+                FootPhase::Shift => {
+                    self.shift_elapsed = 0.0;
+                    self.replan(self.params.shift_ratio * self.foot_y(self.machine.support()))?
+                }
                 FootPhase::Lift => {
                     self.lift_roll = lift_roll;
+                    let support = self.support_angle();
                     let p = &self.params;
                     self.swing = Some(SwingPlan::new(
                         p.radius,
                         p.thresholds.lift_height,
                         lift_roll,
-                        lift_roll - p.thresholds.alpha,
+                        support,
                         p.thresholds.alpha,
                         p.swing_durations,
                     )?);
@@ -385,8 +486,12 @@ impl StaticWalkReference {
                 _ => {}
             }
         }
-        // Once S has landed, the COM returns between the feet, loading S (state e's exit).
-        if self.swing_polar().2 && self.goal != 0.0 {
+        // Once S has landed in e, the COM returns between the feet, loading S (e's exit). Not
+        // before e: a swing plan that ran out of time while the machine still waits for its
+        // triggers (a foot that did not rise as planned) must not take the COM off P.
+        // A step that the contacts ended first (S loaded before its plan landed) returns it too.
+        let landed = self.machine.phase == FootPhase::TouchDown && self.swing_polar().2;
+        if (landed || self.machine.steps != steps) && self.goal != 0.0 {
             self.replan(0.0)?;
         }
         self.warm.copy_from_slice(&self.out.q);
@@ -414,7 +519,8 @@ impl StaticWalkReference {
         let p_target = self.foot_pose(0.0, 0.0, self.foot_y(p_foot));
         let axis = Vector2::new(0.0, self.params.axis_height);
         let radial = Vector2::new(s_pose.translation.x, s_pose.translation.z) - axis;
-        let touchdown_x = self.params.radius * (self.lift_roll - 2.0 * alpha).sin();
+        let touchdown_x =
+            self.params.radius * (self.support_angle() - alpha + self.params.sole_angle).sin();
         StepSensors {
             roll,
             support_pose_error: pose_error(p_pose, &p_target),
