@@ -9,7 +9,9 @@ to MuJoCo's ``Humanoid-v5`` (17 joints, 15 ms steps) with ``terminate_when_unhea
 differ in length, so the ratio is of simulated seconds per wall second. Both run zero actions with
 termination off (CylinderBalance: fall, foot and travel limits out of reach; MocapTrack: no fall or
 pose-error termination), so the robots fall and lie
-on the floor, as a policy-free benchmark of the physics.
+on the floor, as a policy-free benchmark of the physics. Each rate is given per wall second and per CPU
+second of the stepping thread (``time.thread_time``): on a loaded shared machine the CPU ratio moves
+least (evals/reports/step_profile.md).
 
 Each env runs the same loop (constant action, reset on episode end) through ``gymnasium.make`` with its
 default wrappers.
@@ -34,18 +36,32 @@ import geta  # noqa: F401
 from geta.baselines import FullBodyBalance
 
 
-def steps_per_second(env: gym.Env, steps: int, repeats: int = 3) -> float:
+def step_rates(env: gym.Env, steps: int, repeats: int = 3) -> tuple[float, float]:
+    """Best steps per wall second and per CPU second of this thread over ``repeats`` runs (every env
+    here steps on the calling thread; CPU time is what other processes on a shared machine take the
+    least from)."""
     action = np.zeros(env.action_space.shape, dtype=np.float32)
-    best = 0.0
+    wall, cpu = 0.0, 0.0
     for r in range(repeats):
         env.reset(seed=r)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         for _ in range(steps):
             _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
-        best = max(best, steps / (time.perf_counter() - t0))
-    return best
+        wall = max(wall, steps / (time.perf_counter() - t0))
+        cpu = max(cpu, steps / (time.thread_time() - c0))
+    return wall, cpu
+
+
+def steps_per_second(env: gym.Env, steps: int) -> float:
+    return step_rates(env, steps)[0]
+
+
+def sim_rates(env: gym.Env, steps: int) -> tuple[float, float]:
+    """Simulated s per wall s and per CPU s."""
+    wall, cpu = step_rates(env, steps)
+    return wall * env.unwrapped.dt, cpu * env.unwrapped.dt
 
 
 NO_TERMINATION = {"fall_angle": 4.0, "fall_height": 10.0, "max_cylinder_travel": 1e3, "foot_off_time": 1e3}
@@ -57,21 +73,30 @@ def full_body_rows(steps: int) -> None:
     anchor_id = "Humanoid-v5"
     anchor_env = gym.make(anchor_id, terminate_when_unhealthy=False)
     anchor_dt = anchor_env.unwrapped.dt
-    anchor = steps_per_second(anchor_env, steps) * anchor_dt
+    anchor, anchor_cpu = sim_rates(anchor_env, steps)
     rows = [
         ("geta/CylinderBalance-v0", {"feet": "flat"}, NO_TERMINATION),
         ("geta/CylinderBalance-v0", {"feet": "geta"}, NO_TERMINATION),
         ("geta/CylinderBalance-v0", {"feet": "flat", "control": "position"}, NO_TERMINATION),
         ("geta/MocapTrack-v0", {"clip": "cmu_02_05", "start": "beginning"}, NO_TRACK_TERMINATION),
     ]
-    print(f"| env | kwargs | control step (ms) | simulated s / wall s | ratio vs {anchor_id} |")
-    print("|---|---|---|---|---|")
-    print(f"| {anchor_id} (anchor, no termination) | | {1e3 * anchor_dt:.0f} | {anchor:,.1f} | 1.00 |")
+    print(
+        f"| env | kwargs | control step (ms) | simulated s / wall s | ratio vs {anchor_id} "
+        "| simulated s / CPU s | CPU ratio |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    print(
+        f"| {anchor_id} (anchor, no termination) | | {1e3 * anchor_dt:.0f} | {anchor:,.1f} | 1.00 "
+        f"| {anchor_cpu:,.1f} | 1.00 |"
+    )
     for env_id, kwargs, no_termination in rows:
         env = gym.make(env_id, **kwargs, **no_termination)
         dt = env.unwrapped.dt
-        rate = steps_per_second(env, steps) * dt
-        print(f"| {env_id} | {kwargs} | {1e3 * dt:.0f} | {rate:,.1f} | {rate / anchor:.2f} |")
+        rate, cpu = sim_rates(env, steps)
+        print(
+            f"| {env_id} | {kwargs} | {1e3 * dt:.0f} | {rate:,.1f} | {rate / anchor:.2f} "
+            f"| {cpu:,.1f} | {cpu / anchor_cpu:.2f} |"
+        )
 
 
 def recorded_observations(env: gym.Env, policy: FullBodyBalance, steps: int) -> np.ndarray:
