@@ -26,6 +26,29 @@ fn run(
     seed: u64,
     config: FullBodyConfig,
 ) -> (bool, f64) {
+    run_pushed_at(
+        feet,
+        control,
+        observe,
+        push,
+        Some(1.0),
+        seconds,
+        seed,
+        config,
+    )
+}
+
+/// As [`run`], with the push at `push_time` s or, for `None`, at the env's default random time.
+fn run_pushed_at(
+    feet: Feet,
+    control: Control,
+    observe: ObserveMode,
+    push: f64,
+    push_time: Option<f64>,
+    seconds: f64,
+    seed: u64,
+    config: FullBodyConfig,
+) -> (bool, f64) {
     let (feet_name, control_name) = (
         if feet == Feet::Flat { "flat" } else { "geta" },
         if control == Control::Torque {
@@ -49,8 +72,11 @@ fn run(
             ),
         ),
         ("push_force".into(), ConfigValue::Float(push)),
-        ("push_time".into(), ConfigValue::Float(1.0)),
     ];
+    let mut kwargs = kwargs;
+    if let Some(t) = push_time {
+        kwargs.push(("push_time".into(), ConfigValue::Float(t)));
+    }
     let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
     let mut c = FullBodyBalance::for_env(feet, 0.254, 157.0, control, observe, 1, config).unwrap();
     env.reset(Some(seed)).unwrap();
@@ -172,4 +198,32 @@ fn geta_feet_stay_up_8_s_under_position_control() {
         );
         assert!(survived, "seed {seed}: fell after {t:.2} s");
     }
+}
+
+/// The geta loop's weights under torque control (`FullBodyConfig::geta_torque_r`,
+/// `geta_torque_q_roll_rate`): with the foundation's R = 1e-3 and Q = I, seed 31's 40 N push at
+/// 0.92 s rolled the cylinder 0.24 m and both feet left it at 2.16 s; the defaults hold it.
+#[test]
+fn geta_torque_loop_weights_hold_a_push_the_foundation_weights_do_not() {
+    let episode = |config| {
+        run_pushed_at(
+            Feet::Geta,
+            Control::Torque,
+            ObserveMode::Sensors,
+            40.0,
+            None,
+            3.0,
+            31,
+            config,
+        )
+    };
+    let (survived, t) = episode(FullBodyConfig::default());
+    assert!(survived, "defaults: fell after {t:.2} s");
+    let foundation = FullBodyConfig {
+        geta_torque_r: 1e-3,
+        geta_torque_q_roll_rate: 1.0,
+        ..FullBodyConfig::default()
+    };
+    let (survived, t) = episode(foundation);
+    assert!(!survived, "foundation weights: survived {t:.2} s");
 }

@@ -190,8 +190,10 @@ fn config_keys_set_their_field_and_unknown_ones_list_the_known() {
     }
     assert_eq!(c.dt, 1.0);
     assert_eq!(c.w_cop, [15.0, 16.0]);
-    assert_eq!(c.cop_margin, 23.0);
-    assert_eq!(c.pid_lateral.r, 31.0);
+    assert_eq!(c.geta_torque_r, 22.0);
+    assert_eq!(c.geta_torque_q_roll_rate, 23.0);
+    assert_eq!(c.cop_margin, 25.0);
+    assert_eq!(c.pid_lateral.r, 33.0);
     let err = c.set("w_posture", 1.0).unwrap_err().to_string();
     assert!(
         err.contains("w_posture") && err.contains("kp_joint"),

@@ -57,6 +57,17 @@ pub struct FullBodyConfig {
     /// foundation's defaults.
     pub flat_r: f64,
     pub flat_r_o: f64,
+    /// Geta loop weights under torque control: R = geta_torque_r·I and the weight Q on the cylinder's
+    /// roll rate θ̇0 (position control keeps the foundation's R = 1e-3 and Q = I, which its PID
+    /// gains were tuned with). With the foundation's weights the 40 N push rolls the cylinder to
+    /// θ0 ≈ 0.2 rad, where the loop no longer recovers. Measured with `FullBodyBalance` on
+    /// CylinderBalance-v0 (geta, torque, sensors, 40 N x 100 ms at a random time, 5 s, see
+    /// evals/reports/full_body_push.md): seeds 30-49, R = 1e-3 held 11/20, 1e-4
+    /// 17/20, 3e-5 18/20, 1e-5 18/20; at R = 3e-5 the observer's R_o = 1e-5 held 12/20 and 1e-3
+    /// 12/20 (default 1e-4: 18/20); Q_θ̇0 = 10 held 18/20 there and, with the simulated robot 10%
+    /// heavier (`mass_scale=1.1`, seeds 0-9), 10/10 against 8/10 at Q_θ̇0 = 1.
+    pub geta_torque_r: f64,
+    pub geta_torque_q_roll_rate: f64,
     /// Below this normal load (N) the feet have no COP and the measurement falls back to P0.
     pub min_normal_force: f64,
     /// The fraction of the sole's support (`HumanoidGeometry::support`) the desired COP may use,
@@ -99,6 +110,8 @@ impl Default for FullBodyConfig {
             w_moment: 1e-6,
             flat_r: 0.1,
             flat_r_o: 1e-3,
+            geta_torque_r: 3e-5,
+            geta_torque_q_roll_rate: 10.0,
             min_normal_force: 20.0,
             cop_margin: 0.8,
             pid_sagittal: PidGains {
@@ -119,7 +132,7 @@ impl Default for FullBodyConfig {
 
 impl FullBodyConfig {
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 31] = [
+    pub const FIELDS: [&'static str; 33] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -141,6 +154,8 @@ impl FullBodyConfig {
         "w_moment",
         "flat_r",
         "flat_r_o",
+        "geta_torque_r",
+        "geta_torque_q_roll_rate",
         "min_normal_force",
         "cop_margin",
         "pid_sagittal_kp",
@@ -178,6 +193,8 @@ impl FullBodyConfig {
             "w_moment" => &mut self.w_moment,
             "flat_r" => &mut self.flat_r,
             "flat_r_o" => &mut self.flat_r_o,
+            "geta_torque_r" => &mut self.geta_torque_r,
+            "geta_torque_q_roll_rate" => &mut self.geta_torque_q_roll_rate,
             "min_normal_force" => &mut self.min_normal_force,
             "cop_margin" => &mut self.cop_margin,
             "pid_sagittal_kp" => &mut self.pid_sagittal.kp,
@@ -228,6 +245,7 @@ impl FullBodyConfig {
             ("w_force", self.w_force),
             ("w_moment", self.w_moment),
             ("min_normal_force", self.min_normal_force),
+            ("geta_torque_q_roll_rate", self.geta_torque_q_roll_rate),
             ("pid_sagittal.kp", self.pid_sagittal.kp),
             ("pid_sagittal.ki", self.pid_sagittal.ki),
             ("pid_sagittal.kd", self.pid_sagittal.kd),
@@ -249,6 +267,7 @@ impl FullBodyConfig {
             ("w_moment", self.w_moment),
             ("flat_r", self.flat_r),
             ("flat_r_o", self.flat_r_o),
+            ("geta_torque_r", self.geta_torque_r),
             ("pid_sagittal.r", self.pid_sagittal.r),
             ("pid_lateral.r", self.pid_lateral.r),
         ] {

@@ -143,6 +143,11 @@ impl FullBodyBalance {
                 let mut c = BalanceConfig::sagittal_geta_default();
                 c.dt = config.dt;
                 c.u_limit[0] = ankle_torque;
+                if control == Control::Torque {
+                    c.r.fill_diagonal(config.geta_torque_r);
+                    // x = [θ0, θ2, l, θ̇0, θ̇2, l̇]: θ̇0 is the cylinder's roll rate.
+                    c.q[(3, 3)] = config.geta_torque_q_roll_rate;
+                }
                 let model = GetaFoot::new(models.sagittal, g);
                 (
                     LqrBalance::geta(&model, &c)?,
