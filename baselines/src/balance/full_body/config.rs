@@ -65,7 +65,8 @@ pub struct FullBodyConfig {
     /// evals/reports/full_body_push.md): seeds 30-49, R = 1e-3 held 11/20, 1e-4
     /// 17/20, 3e-5 18/20, 1e-5 18/20; at R = 3e-5 the observer's R_o = 1e-5 held 12/20 and 1e-3
     /// 12/20 (default 1e-4: 18/20); Q_θ̇0 = 10 held 18/20 there and, with the simulated robot 10%
-    /// heavier (`mass_scale=1.1`, seeds 0-9), 10/10 against 8/10 at Q_θ̇0 = 1.
+    /// heavier (`mass_scale=1.1`, seeds 0-9), 10/10 against 8/10 at Q_θ̇0 = 1. Over 20 s, seeds
+    /// 0-99: 93/100 (80/100 before).
     pub geta_torque_r: f64,
     pub geta_torque_q_roll_rate: f64,
     /// Below this normal load (N) the feet have no COP and the measurement falls back to P0.
