@@ -5,8 +5,9 @@
 //! The position-mapping PID (2.30) holds geta feet through the push from the sensors alone, and
 //! the torque mapping (2.21)-(2.29) does from privileged observations on the torque-control world
 //! (6 solver substeps, 150 Hz contacts: with rapier's default 30 Hz the loaded front geta tooth
-//! sank 19 mm in 0.15 s and the geta model read the tipping as cylinder roll). Flat feet under torque
-//! control are ignored while they fail (the 100-seed figures are evals/eval_full_body_push.py's).
+//! sank 19 mm in 0.15 s and the geta model read the tipping as cylinder roll). Flat feet hold the
+//! 20 N push under torque control from either observation (the 100-seed figures are
+//! evals/eval_full_body_push.py's).
 //! Run with `GETA_DEBUG=1 cargo test -p baselines --test full_body_closed_loop -- --ignored
 //! --nocapture` for a trace every 20 ms: the loop's measured configuration beside rapier's true foot
 //! pitch, cylinder roll and the gaps between the left foot's tooth edges and the cylinder surface.
@@ -16,7 +17,16 @@ use env_core::env::{ConfigValue, Env};
 use env_core::envs::CylinderBalance;
 use env_core::model::humanoid::Feet;
 
-/// Runs one seeded episode of `seconds` with a push at 1 s; returns (survived, seconds run).
+/// Index of the cylinder's orientation quaternion (x, y, z, w) in the privileged observation.
+const CYLINDER_QUAT: usize = 81;
+/// The flat sole's largest roll on the cylinder the fixed loop may show: before the fix it passed
+/// 0.25 rad at 0.08 s and kept rocking until the fall; after it, seed 1 rocks to 0.16 rad in the
+/// first 0.15 s (the start from reset noise) and settles.
+const MAX_FLAT_SOLE_PITCH: f64 = 0.25;
+
+/// Runs one seeded episode of `seconds` with a push at 1 s; returns (survived, seconds run, the
+/// largest |roll| of the left sole relative to the cylinder, the sole pitch minus the cylinder roll,
+/// in rad).
 fn run(
     feet: Feet,
     control: Control,
@@ -25,7 +35,7 @@ fn run(
     seconds: f64,
     seed: u64,
     config: FullBodyConfig,
-) -> (bool, f64) {
+) -> (bool, f64, f64) {
     let (feet_name, control_name) = (
         if feet == Feet::Flat { "flat" } else { "geta" },
         if control == Control::Torque {
@@ -37,17 +47,9 @@ fn run(
     let kwargs: Vec<(String, ConfigValue)> = vec![
         ("feet".into(), ConfigValue::Str(feet_name.into())),
         ("control".into(), ConfigValue::Str(control_name.into())),
-        (
-            "observe".into(),
-            ConfigValue::Str(
-                if observe == ObserveMode::Sensors {
-                    "sensors"
-                } else {
-                    "privileged"
-                }
-                .into(),
-            ),
-        ),
+        // The env always observes the cylinder (for the checks); the controller reads the first
+        // `obs_dim` values, its own observation.
+        ("observe".into(), ConfigValue::Str("privileged".into())),
         ("push_force".into(), ConfigValue::Float(push)),
         ("push_time".into(), ConfigValue::Float(1.0)),
     ];
@@ -61,15 +63,22 @@ fn run(
     let mut info = vec![0.0; keys.len()];
     let debug = std::env::var("GETA_DEBUG").is_ok();
     let n = (seconds / dt).round() as usize;
+    let foot = c.geometry().foot_links[0];
+    let mut max_pitch: f64 = 0.0;
     for step in 0..n {
         env.observe(&mut obs32);
         for (d, s) in obs.iter_mut().zip(&obs32) {
             *d = f64::from(*s);
         }
-        c.act(&obs, &[step == 0], &mut a).unwrap();
+        c.act(&obs[..c.obs_dim()], &[step == 0], &mut a).unwrap();
         let out = env.step(&a).unwrap();
         env.info(&mut info);
-        if debug && observe == ObserveMode::Privileged && step % 10 == 0 {
+        let r = env.humanoid().link_pose(env.world(), foot).rotation;
+        let sole_pitch =
+            (-2.0 * (r.x * r.z - r.w * r.y)).atan2(1.0 - 2.0 * (r.y * r.y + r.z * r.z));
+        let cylinder_roll = 2.0 * obs[CYLINDER_QUAT + 1].atan2(obs[CYLINDER_QUAT + 3]);
+        max_pitch = max_pitch.max((sole_pitch - cylinder_roll).abs());
+        if debug && step % 10 == 0 {
             let e = c.estimate(0);
             let g = c.geometry();
             let r = env
@@ -78,8 +87,7 @@ fn run(
                 .rotation;
             let foot_pitch =
                 (-2.0 * (r.x * r.z - r.w * r.y)).atan2(1.0 - 2.0 * (r.y * r.y + r.z * r.z));
-            let p = 72;
-            let cylinder_roll = 2.0 * obs[p + 10].atan2(obs[p + 12]);
+            let p = CYLINDER_QUAT - 9;
             let ap = g.ankle_pitch;
             {
                 let pose = env.humanoid().link_pose(env.world(), g.foot_links[0]);
@@ -116,14 +124,18 @@ fn run(
         }
         if out.terminated || out.truncated {
             let t = (step + 1) as f64 * dt;
-            return (!out.terminated && info[key("diverged")] == 0.0, t);
+            return (
+                !out.terminated && info[key("diverged")] == 0.0,
+                t,
+                max_pitch,
+            );
         }
     }
-    (true, seconds)
+    (true, seconds, max_pitch)
 }
 
 fn check(feet: Feet, control: Control, observe: ObserveMode, push: f64) {
-    let (survived, t) = run(
+    let (survived, t, _) = run(
         feet,
         control,
         observe,
@@ -139,10 +151,29 @@ fn check(feet: Feet, control: Control, observe: ObserveMode, push: f64) {
     );
 }
 
+/// The flat-foot defect: the sagittal loop ran the flat model, whose 107 rad/s foot-roll mode the
+/// 2 ms observer could not resolve, so θ̂1 rang undamped and (2.11)'s desired COP with it; the sole
+/// rolled back 0.25 rad on the cylinder within 0.08 s and the robot fell after 0.75 s. The loop now
+/// runs the flat model's I1 → 0 limit (`baselines::balance::full_body::FLAT_HINGE`).
 #[test]
-#[ignore = "FullBodyBalance does not yet hold flat feet on the rapier cylinder (module doc)"]
-fn flat_feet_recover_from_a_20_newton_push() {
-    check(Feet::Flat, Control::Torque, ObserveMode::Privileged, 20.0);
+fn flat_feet_survive_a_20_newton_push_without_the_foot_roll_mode_in_the_loop() {
+    for observe in [ObserveMode::Privileged, ObserveMode::Sensors] {
+        let (survived, t, pitch) = run(
+            Feet::Flat,
+            Control::Torque,
+            observe,
+            20.0,
+            3.0,
+            1,
+            FullBodyConfig::default(),
+        );
+        eprintln!("flat torque {observe:?} 20 N: survived {survived}, {t:.2} s, max sole pitch {pitch:.3} rad");
+        assert!(survived, "{observe:?}: fell after {t:.2} s");
+        assert!(
+            pitch < MAX_FLAT_SOLE_PITCH,
+            "{observe:?}: the sole rocked to {pitch:.3} rad"
+        );
+    }
 }
 
 #[test]
@@ -161,7 +192,7 @@ fn geta_feet_recover_from_a_40_newton_push_under_position_control() {
 #[test]
 fn geta_feet_stay_up_8_s_under_position_control() {
     for seed in [4, 5] {
-        let (survived, t) = run(
+        let (survived, t, _) = run(
             Feet::Geta,
             Control::Position,
             ObserveMode::Sensors,

@@ -5,10 +5,11 @@
 mod full_body_support;
 
 use baselines::balance::full_body::{
-    Control, FullBodyBalance, FullBodyConfig, ObserveMode, CYLINDER_NV,
+    Control, FullBodyBalance, FullBodyConfig, ObserveMode, CYLINDER_NV, FLAT_HINGE,
 };
 use env_core::dynamics::{aba, jacobian, Data};
 use env_core::model::humanoid::Feet;
+use env_core::sim::models::{FlatFoot, GetaFoot, PlanarModel};
 use full_body_support::*;
 use nalgebra::Vector3;
 
@@ -47,6 +48,51 @@ fn lumped_models_are_the_humanoid_on_the_cylinder() {
             assert!((g.a_t - 0.095).abs() < 1e-12 && (g.h_t - 0.105).abs() < 1e-12);
         }
     }
+}
+
+/// The flat-foot loop runs the flat model's I1 → 0 limit: the geta model on `FLAT_HINGE` (ρ = r0,
+/// h_t = 0). Reference: the spec §1 flat model's own linearization. As I1 shrinks, 6 of its 8
+/// eigenvalues converge on the reduced model's and the other two, the foot-roll mode
+/// ±j√(G1/I1)-ish, leave for infinity.
+#[test]
+fn the_flat_foot_loop_is_the_flat_model_without_foot_inertia() {
+    let c = controller(Feet::Flat, Control::Torque, ObserveMode::Sensors, 1);
+    let models = c.models();
+    assert_eq!(models.sagittal_hinge(), FLAT_HINGE);
+    let eig = |a: nalgebra::DMatrix<f64>| {
+        let mut e: Vec<_> = a.complex_eigenvalues().iter().copied().collect();
+        e.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
+        e
+    };
+    let mut previous = f64::INFINITY;
+    for i1 in [1e-2, 1e-3, 1e-4] {
+        let mut p = models.sagittal;
+        p.i1 = i1;
+        let flat = eig(FlatFoot::new(p).state_space().0);
+        let reduced = eig(GetaFoot::new(p, FLAT_HINGE).state_space().0);
+        assert_eq!((flat.len(), reduced.len()), (8, 6));
+        let err = reduced
+            .iter()
+            .map(|r| {
+                flat.iter()
+                    .map(|f| (f - r).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max);
+        let foot_mode = flat[6].norm().min(flat[7].norm());
+        let g1 = (p.m1 + p.m2) * p.g * p.r0;
+        println!("I1 {i1:e}: slow-mode error {err:.3e}, foot mode {foot_mode:.1} rad/s");
+        assert!(
+            foot_mode > 0.5 * (g1 / i1).sqrt(),
+            "I1 {i1}: foot mode {foot_mode}"
+        );
+        assert!(
+            err < previous,
+            "I1 {i1}: error {err} did not shrink from {previous}"
+        );
+        previous = err;
+    }
+    assert!(previous < 1e-8, "slow modes off by {previous}");
 }
 
 #[test]

@@ -5,10 +5,10 @@ here it closes the loop on the env: it holds the robot on the free cylinder and 
 dissertation's hip pushes (20 N flat, 40 N geta, 100 ms), a batch acts as the single envs do, and bad
 input raises. The 100-seed figures are evals/eval_full_body_push.py's.
 
-The position-mapping PID (2.30) and the torque mapping (2.21)-(2.29) hold geta feet through the push.
-The other torque-controlled runs are strict xfails: the controller does not yet hold flat feet on the
-rapier cylinder (baselines/tests/full_body_closed_loop.rs says what a trace shows); they flip to
-failures the day it does, so the marks must then go.
+The position-mapping PID (2.30) holds geta feet through the push, and the torque mapping
+(2.21)-(2.29) holds both feet. The other torque-controlled runs are strict xfails (geta's cylinder
+keeps rocking above 0.01 rad/s, sensor noise topples it); they flip to failures the day they pass,
+so the marks must then go.
 """
 
 import gymnasium as gym
@@ -22,7 +22,7 @@ ENV = "geta/CylinderBalance-v0"
 NJ = 25
 NOT_YET = pytest.mark.xfail(
     strict=True,
-    reason="not yet under torque control: flat feet fall, geta's cylinder keeps rocking above 0.01 rad/s, "
+    reason="not yet under torque control: geta's cylinder keeps rocking above 0.01 rad/s, "
     "sensor noise topples it",
 )
 
@@ -60,7 +60,7 @@ def run_batch(num_envs: int, seconds: float, seed: int = 0, **kwargs):
     return survived, tilt, late_speed
 
 
-@pytest.mark.parametrize(("feet", "force"), [pytest.param("flat", 20.0, marks=NOT_YET), ("geta", 40.0)])
+@pytest.mark.parametrize(("feet", "force"), [("flat", 20.0), ("geta", 40.0)])
 def test_recovers_from_the_papers_hip_push(feet, force):
     survived, tilt, late_speed = run_batch(2, 4.0, feet=feet, push_force=force, push_time=1.0)
     assert survived.all(), f"{feet} {force} N: survived {survived}, max tilt {tilt}"
@@ -131,8 +131,7 @@ def test_bad_input_raises_errors_that_name_the_problem():
 
 
 @pytest.mark.slow
-@NOT_YET
-@pytest.mark.parametrize(("feet", "force"), [("flat", 20.0), ("geta", 40.0)])
+@pytest.mark.parametrize(("feet", "force"), [("flat", 20.0), pytest.param("geta", 40.0, marks=NOT_YET)])
 def test_balances_20_s_after_the_push(feet, force):
     survived, tilt, late_speed = run_batch(2, 20.0, feet=feet, push_force=force)
     assert survived.all(), f"max tilt {tilt}"

@@ -50,11 +50,11 @@ pub struct FullBodyConfig {
     pub w_tau: f64,
     pub w_force: f64,
     pub w_moment: f64,
-    /// Flat-foot loop weights R = flat_r·I and R_o = flat_r_o·I. The humanoid's feet are light
-    /// (I1 = 0.014 kg m², so the foot-rocking mode is √(G1/I1) = 107 rad/s): with the foundation's
-    /// defaults (R = 1e-2, R_o = 1e-4) the loop sampled at 2 ms has spectral radius 1.055; R = 0.1
-    /// and R_o = 1e-3 (observer bandwidth 5.6 rad/s) are stable at 2 ms. Geta feet keep the
-    /// foundation's defaults.
+    /// Flat-foot sagittal loop weights R = flat_r·I and R_o = flat_r_o·I (the loop runs the flat
+    /// model's I1 → 0 limit, see `super::geometry`). The observer must be slow: the sole's COP
+    /// follows a commanded COP with ~20 ms of rolling lag, and with the geta default R_o = 1e-4
+    /// (10 rad/s) the loop fell within 0.3 s on CylinderBalance-v0 (flat, torque, 20 N at 1 s,
+    /// seed 1), for every R from 1e-3 to 10; R_o = 1e-3 (5.6 rad/s) held 20 s. R = 0.1.
     pub flat_r: f64,
     pub flat_r_o: f64,
     /// Below this normal load (N) the feet have no COP and the measurement falls back to P0.

@@ -2,8 +2,8 @@
 //!
 //! Each control step, per env: parse the observation; measure the COP, the COM and the simplified
 //! configuration, and estimate the floating base and the cylinder ([`super::estimate`]); run the
-//! sagittal (flat or geta) and frontal LQR loops; compute the desired COP ((2.11) or (2.12)–(2.15),
-//! and x̂₁ of the frontal loop); map it to joint torques by the QP (2.21)–(2.29) or, with
+//! sagittal (geta, or for flat feet its I1 → 0 limit, see [`super::geometry`]) and frontal LQR
+//! loops; compute the desired COP ((2.12)–(2.15), and x̂₁ of the frontal loop); map it to joint torques by the QP (2.21)–(2.29) or, with
 //! `control="position"`, to joint position targets by the PID (2.30). Actions are scaled to the
 //! env's [-1, 1]: torques by the URDF efforts, targets by target = mid + a·half_range of the URDF
 //! position limits. The posture reference is the pose the env starts in (read at `episode_start`).
@@ -14,12 +14,12 @@ use super::geometry::{CylinderParams, HumanoidGeometry, SimplifiedModels};
 use super::mapping::{MappingInput, TorqueMapping, CONTACT_ROWS, CYLINDER_NV};
 use super::observation::{Observation, PRIVILEGED_OBS_DIM, SENSOR_OBS_DIM};
 use super::position::PositionMapping;
-use crate::balance::{flat_desired_cop, BalanceConfig, GetaCopModel, LqrBalance};
+use crate::balance::{BalanceConfig, GetaCopModel, LqrBalance};
 use crate::control::ControlError;
 use env_core::dynamics::Data;
 use env_core::model::humanoid::Feet;
 use env_core::model::{BASE_NQ, BASE_NV};
-use env_core::sim::models::{FlatFoot, Frontal, GetaFoot};
+use env_core::sim::models::{Frontal, GetaFoot};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 /// What the env's action means (its `control` kwarg).
@@ -93,7 +93,7 @@ pub struct FullBodyBalance {
     config: FullBodyConfig,
     control: Control,
     observe: ObserveMode,
-    geta_cop: Option<GetaCopModel>,
+    geta_cop: GetaCopModel,
     mapping: TorqueMapping,
     data: Data,
     envs: Vec<EnvState>,
@@ -130,26 +130,18 @@ impl FullBodyBalance {
             (geometry.robot.total_mass() * config.gravity * config.cop_margin * half_support).min(
                 geometry.effort[geometry.ankle_pitch[0]] + geometry.effort[geometry.ankle_pitch[1]],
             );
-        let (sagittal, geta_cop) = match models.geta {
-            None => {
-                let mut c = BalanceConfig::sagittal_flat_default();
-                c.dt = config.dt;
-                c.u_limit[0] = ankle_torque;
-                c.r.fill_diagonal(config.flat_r);
-                c.r_o.fill_diagonal(config.flat_r_o);
-                (LqrBalance::flat(&FlatFoot::new(models.sagittal), &c)?, None)
-            }
-            Some(g) => {
-                let mut c = BalanceConfig::sagittal_geta_default();
-                c.dt = config.dt;
-                c.u_limit[0] = ankle_torque;
-                let model = GetaFoot::new(models.sagittal, g);
-                (
-                    LqrBalance::geta(&model, &c)?,
-                    Some(GetaCopModel::of(&model)),
-                )
-            }
-        };
+        // Flat feet run the flat model's I1 → 0 limit, the geta model on `FLAT_HINGE` (see
+        // `super::geometry`): the stiff foot-roll mode is not in the loop.
+        let mut c = BalanceConfig::sagittal_geta_default();
+        c.dt = config.dt;
+        c.u_limit[0] = ankle_torque;
+        if models.geta.is_none() {
+            c.r.fill_diagonal(config.flat_r);
+            c.r_o.fill_diagonal(config.flat_r_o);
+        }
+        let model = GetaFoot::new(models.sagittal, models.sagittal_hinge());
+        let sagittal = LqrBalance::geta(&model, &c)?;
+        let geta_cop = GetaCopModel::of(&model);
         let mut c = BalanceConfig::frontal_default();
         c.dt = config.dt;
         let frontal = LqrBalance::frontal(&Frontal::new(models.frontal), &c)?;
@@ -310,27 +302,14 @@ impl FullBodyBalance {
         st.sagittal.act(&self.y_sagittal, &mut u)?;
         st.frontal.set_cop_reference(mid_y)?;
         st.frontal.act(&frontal_y, &mut u[..1])?;
-        let theta1_rate = match geometry.feet {
-            Feet::Flat => st.sagittal.applied_estimate()[5],
-            Feet::Geta => 0.0,
-        };
-        est.estimate_velocity(
-            geometry,
-            &self.cylinder,
-            &mut self.data,
-            &st.obs,
-            theta1_rate,
-        );
+        est.estimate_velocity(geometry, &self.cylinder, &mut self.data, &st.obs);
 
         // Desired COP: sagittal (x, z) from the sagittal loop, lateral from the frontal one.
-        let (p0, alpha) = (est.plane.p0, est.plane.alpha);
-        let x_hat = st.sagittal.applied_estimate();
-        let xz = match &self.geta_cop {
-            None => flat_desired_cop([p0.x, p0.z], alpha, x_hat[1], r0),
-            Some(m) => m
-                .desired_cop_of(&st.sagittal, [p0.x, p0.z])
-                .unwrap_or([p0.x, p0.z]),
-        };
+        let p0 = est.plane.p0;
+        let xz = self
+            .geta_cop
+            .desired_cop_of(&st.sagittal, [p0.x, p0.z])
+            .unwrap_or([p0.x, p0.z]);
         // Keep the desired COP where the soles can put it (see `FullBodyConfig::cop_margin`).
         let t = est.plane.tangent();
         let s = (Vector3::new(xz[0], p0.y, xz[1]) - p0).dot(&t);

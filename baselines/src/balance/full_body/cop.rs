@@ -89,10 +89,11 @@ pub struct SimplifiedConfiguration {
 }
 
 impl SimplifiedConfiguration {
-    /// The sagittal loop's measurement y = q: [θ0, θ1, θ2, l] (flat) or [θ0, θ2, l] (geta).
+    /// The sagittal loop's measurement y = q of the geta model: [θ0, θ2, l] (geta) and, for flat
+    /// feet (the flat model's I1 → 0 limit, see `super::geometry`), [θ0, θ1 + θ2, l].
     pub fn sagittal(&self, feet: Feet, out: &mut [f64]) {
         match feet {
-            Feet::Flat => out.copy_from_slice(&[self.theta0, self.theta1, self.theta2, self.l]),
+            Feet::Flat => out.copy_from_slice(&[self.theta0, self.theta1 + self.theta2, self.l]),
             Feet::Geta => out.copy_from_slice(&[self.theta0, self.theta2, self.l]),
         }
     }

@@ -211,15 +211,15 @@ impl StateEstimate {
         self.com += s;
     }
 
-    /// Velocities, after [`Self::measure`]: `theta1_rate` is the flat-foot loop's θ̂̇1 (ignored for
-    /// geta feet and with privileged observations). Also fills the ankle Jacobians.
+    /// Velocities, after [`Self::measure`]. Also fills the ankle Jacobians. From the sensors the
+    /// cylinder's roll rate is the soles' mean pitch rate: the sagittal loop has no foot-roll state
+    /// (flat feet run the flat model's I1 → 0 limit, see `super::geometry`).
     pub fn estimate_velocity(
         &mut self,
         geometry: &HumanoidGeometry,
         cylinder: &CylinderParams,
         data: &mut Data,
         obs: &Observation,
-        theta1_rate: f64,
     ) {
         let robot = &geometry.robot;
         self.v[..3].fill(0.0);
@@ -256,10 +256,7 @@ impl StateEstimate {
                     );
                     pitch_rate += 0.5 * t[4];
                 }
-                let omega = match geometry.feet {
-                    Feet::Flat => pitch_rate - theta1_rate,
-                    Feet::Geta => pitch_rate,
-                };
+                let omega = pitch_rate;
                 self.cylinder.omega = omega;
                 self.cylinder.velocity = Vector3::new(cylinder.radius * omega, 0.0, 0.0);
                 let mut base_velocity = Vector3::zeros();

@@ -21,6 +21,20 @@
 //! axial inertia (solid: m r²/2, as the world's default). The frontal cart-pendulum has base mass
 //! m1, pendulum mass m2 with the roll inertia of the body above the feet, and length the COM height
 //! above the COP plane.
+//!
+//! # Flat feet: the foot-roll mode is reduced out ([`FLAT_HINGE`])
+//! The flat-foot model (spec §1) has a foot-rocking mode ω = √(G1/I1) = 107 rad/s for this robot's
+//! feet (I1 = 0.014 kg m²). At 2 ms no observer both resolves it and keeps the sampled loop stable,
+//! so the slow observer left θ̂1 ringing undamped at that frequency, driven by the saturated LQR τ,
+//! and (2.11)'s desired COP P0 + r0θ̂1 t(α) with it: the real sole rolled ±0.2 rad on the cylinder
+//! and the robot fell within 0.75 s. The sagittal loop therefore runs the flat model's limit
+//! I1 → 0 instead, which is exact for the slow modes: the θ1 row minus the θ2 row of the
+//! linearization gives I1(θ̈0 + θ̈1) + G1 θ1 = −τ, so θ1 = −τ/G1 is slaved to the ankle torque,
+//! and with θ2' = θ1 + θ2 (the link angle from the cylinder's radial line) the remaining rows are
+//! the geta model's (spec §2) with ρ = r0 and h_t = 0: M1 = m0r0² + 4m1r0² + m2(2r0 + l0)², the
+//! same M2, M3, G1. To first order the ankle stays on the circle at θ0 while the sole rolls
+//! (a = c + r0 n(φ) − r0θ1 t(φ) = c + r0 n(θ0) + O(θ1²)). The COP offset is then (2.15) with
+//! h_t = 0, s = −τ/f_n, the static foot balance G1θ1 = −τ with s = r0θ1.
 
 use crate::control::ControlError;
 use env_core::dynamics::{forward_kinematics, Data};
@@ -175,6 +189,10 @@ impl HumanoidGeometry {
     }
 }
 
+/// The geta-model geometry of the flat-foot model's I1 → 0 limit (see the module doc): the hinge on
+/// the sole line at the cylinder surface, ρ = r0, and the COP plane through it.
+pub const FLAT_HINGE: GetaGeometry = GetaGeometry { a_t: 0.0, h_t: 0.0 };
+
 /// Parameters of the three simplified models, lumped from the humanoid (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimplifiedModels {
@@ -185,6 +203,11 @@ pub struct SimplifiedModels {
 }
 
 impl SimplifiedModels {
+    /// The geta-model geometry the sagittal loop runs on: the teeth (geta) or [`FLAT_HINGE`] (flat).
+    pub fn sagittal_hinge(&self) -> GetaGeometry {
+        self.geta.unwrap_or(FLAT_HINGE)
+    }
+
     pub fn derive(geometry: &HumanoidGeometry, cylinder: &CylinderParams, g: f64) -> Self {
         let robot = &geometry.robot;
         let mut data = Data::new(robot);

@@ -22,7 +22,7 @@ pub use config::FullBodyConfig;
 pub use controller::{Control, FullBodyBalance, ObserveMode};
 pub use cop::{measure_configuration, measure_cop, CopPlane, FootWrench, SimplifiedConfiguration};
 pub use estimate::{CylinderState, StateEstimate};
-pub use geometry::{CylinderParams, HumanoidGeometry, SimplifiedModels};
+pub use geometry::{CylinderParams, HumanoidGeometry, SimplifiedModels, FLAT_HINGE};
 pub use mapping::{MappingInput, TorqueMapping, CYLINDER_NV};
 pub use observation::{Observation, PRIVILEGED_OBS_DIM, SENSOR_OBS_DIM};
 pub use position::PositionMapping;
