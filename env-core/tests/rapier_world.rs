@@ -433,3 +433,71 @@ fn bad_configuration_names_the_parameter() {
         .to_string();
     assert!(e.contains("push.duration"), "{e}");
 }
+
+/// The contact manifold of a rounded box edge (a geta tooth: 3 x 10 x 3 cm, edges rounded 2 mm)
+/// resting along the side of the cylinder, the normal `phi` off the box's bottom face, the box
+/// yawed by `yaw` about its vertical axis, sunk 0.1 mm. Returns the contact points' span along
+/// the edge (m) and their deepest and shallowest depths (m).
+fn box_edge_manifold(phi: f64, yaw: f64) -> (f64, f64, f64) {
+    use rapier3d_f64::parry::query::PersistentQueryDispatcher;
+    use rapier3d_f64::parry::shape::{Cylinder as ParryCylinder, RoundCuboid, RoundShape};
+    let (radius, border, sink) = (DEFAULT_CYLINDER_RADIUS, 0.002, 1.0e-4);
+    let he = Vector::new(0.013, 0.048, 0.013);
+    let tooth = RoundShape {
+        inner_shape: rapier3d_f64::parry::shape::Cuboid::new(he),
+        border_radius: border,
+    };
+    let tooth: &RoundCuboid = &tooth;
+    // Parry's cylinder runs along its local y: the cross-section is the xz plane.
+    let cylinder = ParryCylinder::new(0.25, radius);
+    let n = Vector::new(phi.sin(), 0.0, phi.cos());
+    // The rounded edge at (-he.x, -he.z) of the box, its centre line at radius + border - sink.
+    let edge_centre = n * (radius + border - sink);
+    let centre = edge_centre + Vector::new(he.x, 0.0, he.z);
+    let box_pose = Pose::from_parts(centre, Rotation::from_rotation_z(yaw));
+    let pos12 = box_pose.inverse();
+    let mut manifolds = vec![];
+    let mut workspace = None;
+    CylinderContactDispatcher
+        .contact_manifolds(
+            &pos12,
+            tooth,
+            &cylinder,
+            0.002,
+            &mut manifolds,
+            &mut workspace,
+        )
+        .unwrap();
+    let pts: Vec<_> = manifolds.iter().flat_map(|m| m.points.iter()).collect();
+    assert!(!pts.is_empty(), "no contact at phi {phi} yaw {yaw}");
+    let ys = pts.iter().map(|p| p.local_p1.y);
+    let span = ys.clone().fold(f64::MIN, f64::max) - ys.fold(f64::MAX, f64::min);
+    let deepest = pts.iter().map(|p| -p.dist).fold(f64::MIN, f64::max);
+    let shallowest = pts.iter().map(|p| -p.dist).fold(f64::MAX, f64::min);
+    (span, deepest, shallowest)
+}
+
+/// Issue 4's "divergence at benign states": a geta tooth on the cylinder touches it along its
+/// rounded lower edge, a 10 cm line contact. Parry clipped the cylinder's line against the box's
+/// bottom face, on whose border the line lies, so a micro-radian of yaw reduced the contact to
+/// one end of the tooth (which end flipping from step to step), and a diagonal pair of tooth ends
+/// let one 2 ms step spin the foot to -75 rad/s. The contact must keep both ends of the edge
+/// (span = the edge's straight length 2 * 0.048 m), at the depth the geometry gives.
+#[test]
+fn box_edge_on_the_cylinder_keeps_a_line_contact() {
+    for phi in [0.1_f64, 0.2, 0.33, 0.6] {
+        for yaw in [-1.0e-3, -1.0e-5, 0.0, 1.0e-6, 1.0e-4, 1.0e-3] {
+            let (span, deepest, shallowest) = box_edge_manifold(phi, yaw);
+            // A yaw of 1e-3 rad tilts the edge's ends by ~1e-3 * 0.048 m * sin(phi) off the
+            // cylinder along the normal: depths stay within 0.1 mm +- 0.05 mm.
+            assert!(
+                span > 0.095,
+                "phi {phi} yaw {yaw}: contact spans {span} m of the 0.096 m edge"
+            );
+            assert!(
+                (deepest - 1.0e-4).abs() < 5.0e-5 && (shallowest - 1.0e-4).abs() < 5.0e-5,
+                "phi {phi} yaw {yaw}: depths {shallowest}..{deepest} m, expected 1e-4 m"
+            );
+        }
+    }
+}
