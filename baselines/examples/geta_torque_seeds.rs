@@ -1,4 +1,4 @@
-//! `FullBodyBalance` on geta/CylinderBalance-v0 (geta feet), seed by seed: how each episode ends
+//! `FullBodyBalance` on geta/CylinderBalance-v0 (geta feet; GD_KW="feet=flat" for flat), seed by seed: how each episode ends
 //! (time, cause), its max tilt and cylinder travel, the cylinder's mean |roll rate| per 5 s and
 //! when it was last >= 0.01 rad/s. The same loop as evals/eval_full_body_push.py's `run`, without
 //! Python, for bisecting falls (issue 4). Settings by environment variable:
@@ -12,7 +12,6 @@
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::env::{ConfigValue, Env};
 use env_core::envs::CylinderBalance;
-use env_core::model::humanoid::Feet;
 
 fn var(k: &str, d: &str) -> String {
     std::env::var(k).unwrap_or_else(|_| d.to_string())
@@ -75,8 +74,9 @@ fn run(seed: u64, secs: f64, trace: bool) -> Out {
         env_core::envs::CylinderObserve::Sensors => ObserveMode::Sensors,
         _ => ObserveMode::Privileged,
     };
+    let feet = env.config().feet;
     let mut c =
-        FullBodyBalance::for_env(Feet::Geta, 0.254, 157.0, control, observe, 1, config()).unwrap();
+        FullBodyBalance::for_env(feet, 0.254, 157.0, control, observe, 1, config()).unwrap();
     env.reset(Some(seed)).unwrap();
     let (od, nj, dt) = (env.spec().obs_dim(), env.spec().action_dim, env.spec().dt);
     let keys = env.spec().info_keys.clone();
