@@ -24,31 +24,13 @@ impl Command {
     }
 }
 
-/// The kwargs of `CylinderBalance-v0` this env passes through.
-const BALANCE_KEYS: [&str; 22] = [
-    "feet",
-    "cylinder_radius",
-    "cylinder_mass",
-    "friction",
-    "push_force",
-    "push_duration",
-    "push_time",
-    "push_time_low",
-    "push_time_high",
-    "push_direction",
-    "sensor_noise",
-    "mass_scale",
-    "control",
-    "frame_skip",
-    "substeps",
-    "contact_frequency",
-    "contact_damping_ratio",
-    "observe",
-    "reset_noise_scale",
-    "fall_angle",
-    "fall_height",
-    "max_cylinder_travel",
-];
+/// The kwargs of `CylinderBalance-v0` this env passes through: `KEYS` after the two commands, up to
+/// the walk's own foot-off rule and reward weights.
+const BALANCE_KEYS: &[&str] = <CylinderWalkConfig as Configure>::KEYS
+    .split_at(2)
+    .1
+    .split_at(22)
+    .0;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct CylinderWalkConfig {
@@ -199,5 +181,22 @@ impl Configure for CylinderWalkConfig {
             require_non_negative(name, v)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_passed_through_kwargs_are_exactly_the_balance_envs_among_the_walks() {
+        let walk_own = ["roll_per_step", "speed", "foot_off_time", "min_swing_time"];
+        for key in <CylinderWalkConfig as Configure>::KEYS {
+            let balance = <CylinderBalanceConfig as Configure>::KEYS.contains(key)
+                && !walk_own.contains(key)
+                && !key.ends_with("_reward")
+                && !key.ends_with("_weight");
+            assert_eq!(BALANCE_KEYS.contains(key), balance, "{key}");
+        }
     }
 }
