@@ -1,11 +1,10 @@
 //! `geta._native.FullBodyBalance`: the batched full-body balance controller of Ch. 2 for
 //! `geta/CylinderBalance-v0` (baselines::balance::full_body).
 
+use crate::batch::F64Rows;
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::model::humanoid::Feet;
-use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -17,8 +16,7 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 #[pyclass(name = "FullBodyBalance", module = "geta._native")]
 pub struct PyFullBodyBalance {
     inner: FullBodyBalance,
-    obs: Vec<f64>,
-    actions: Vec<f64>,
+    rows: F64Rows,
 }
 
 #[pymethods]
@@ -61,8 +59,7 @@ impl PyFullBodyBalance {
         .map_err(value_error)?;
         Ok(PyFullBodyBalance {
             inner,
-            obs: Vec::new(),
-            actions: Vec::new(),
+            rows: F64Rows::default(),
         })
     }
 
@@ -132,37 +129,16 @@ impl PyFullBodyBalance {
         obs: PyReadonlyArray2<'py, f32>,
         episode_start: PyReadonlyArray1<'py, bool>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let (n, od, ad) = (
+        let dims = [
             self.inner.num_envs(),
             self.inner.obs_dim(),
             self.inner.action_dim(),
-        );
-        if obs.shape() != [n, od] {
-            return Err(PyValueError::new_err(format!(
-                "obs must have shape ({n}, {od}), got {:?}",
-                obs.shape()
-            )));
-        }
-        let obs = obs
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
-        let start = episode_start
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("episode_start must be a contiguous array"))?;
-        self.obs.clear();
-        self.obs.extend(obs.iter().map(|&x| f64::from(x)));
-        self.actions.resize(n * ad, 0.0);
-        let (inner, o, a) = (&mut self.inner, &self.obs, &mut self.actions);
-        py.detach(|| inner.act(o, start, a)).map_err(value_error)?;
-        let out = PyArray2::<f32>::zeros(py, [n, ad], false);
-        {
-            let mut rw = out.readwrite();
-            let dst = rw.as_slice_mut().expect("a new array is contiguous");
-            for (d, s) in dst.iter_mut().zip(&self.actions) {
-                *d = *s as f32;
-            }
-        }
-        Ok(out)
+        ];
+        let inner = &mut self.inner;
+        self.rows
+            .act(py, &obs, &episode_start, dims, |o, start, a| {
+                inner.act(o, start, a)
+            })
     }
 }
 

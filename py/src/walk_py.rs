@@ -1,10 +1,11 @@
 //! `geta._native.StaticWalk`: the batched static walk of Ch. 3 (§3.3) on the full-body balance
 //! controller, for `geta/CylinderWalk-v0` (baselines::walk::StaticWalk).
 
+use crate::batch::F64Rows;
 use baselines::balance::full_body::FullBodyConfig;
 use baselines::walk::{StaticWalk, WalkSettings};
 use env_core::model::humanoid::Feet;
-use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -17,8 +18,7 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 pub struct PyStaticWalk {
     inner: StaticWalk,
     obs_dim: usize,
-    obs: Vec<f64>,
-    actions: Vec<f64>,
+    rows: F64Rows,
 }
 
 #[pymethods]
@@ -76,8 +76,7 @@ impl PyStaticWalk {
         Ok(PyStaticWalk {
             inner,
             obs_dim,
-            obs: Vec::new(),
-            actions: Vec::new(),
+            rows: F64Rows::default(),
         })
     }
 
@@ -116,34 +115,13 @@ impl PyStaticWalk {
         obs: PyReadonlyArray2<'py, f32>,
         episode_start: PyReadonlyArray1<'py, bool>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let (n, od, ad) = (self.inner.num_envs(), self.obs_dim, self.inner.action_dim());
-        if obs.shape() != [n, od] {
-            return Err(PyValueError::new_err(format!(
-                "obs must have shape ({n}, {od}), got {:?}",
-                obs.shape()
-            )));
-        }
-        let obs = obs
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("obs must be a C-contiguous array"))?;
-        let start = episode_start
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("episode_start must be a contiguous array"))?;
-        self.obs.clear();
-        self.obs.extend(obs.iter().map(|&x| f64::from(x)));
-        self.actions.resize(n * ad, 0.0);
-        let (inner, o, a) = (&mut self.inner, &self.obs, &mut self.actions);
-        py.detach(|| inner.act(o, od, start, a))
-            .map_err(value_error)?;
-        let out = PyArray2::<f32>::zeros(py, [n, ad], false);
-        {
-            let mut rw = out.readwrite();
-            let dst = rw.as_slice_mut().expect("a new array is contiguous");
-            for (d, s) in dst.iter_mut().zip(&self.actions) {
-                *d = *s as f32;
-            }
-        }
-        Ok(out)
+        let od = self.obs_dim;
+        let dims = [self.inner.num_envs(), self.obs_dim, self.inner.action_dim()];
+        let inner = &mut self.inner;
+        self.rows
+            .act(py, &obs, &episode_start, dims, |o, start, a| {
+                inner.act(o, od, start, a)
+            })
     }
 }
 
