@@ -964,6 +964,63 @@ mod tests {
         }
     }
 
+    /// The multibody mass matrix rapier factorizes (built by the vendored crate's sparse assembly
+    /// and factorized lazily, `vendor/README.md`) against the links' own kinetic energy: with link
+    /// velocities `v_i = J_i v` (centre of mass, world axes) and momenta `h_i = (m v_i, I_i ω_i)`,
+    /// `M v = Σ J_iᵀ h_i`, so `M⁻¹ Σ J_iᵀ h_i` must give `v` back and `½ vᵀ M v` the links' energy.
+    /// A bent humanoid in the air, all 31 rapier DOFs moving.
+    #[test]
+    fn rapier_mass_matrix_gives_the_links_momenta_and_kinetic_energy() {
+        use crate::model::humanoid::{humanoid, Feet};
+        use crate::sim::rapier::{world_inertia, WorldConfig};
+        let robot = humanoid(Feet::Geta);
+        let mut q = robot.neutral();
+        q[2] = 5.0;
+        for (j, joint) in robot.joints.iter().enumerate() {
+            let (lo, hi) = (joint.limits.lower, joint.limits.upper);
+            q[7 + j] = lo + (0.2 + 0.6 * ((j * 7) % 11) as f64 / 10.0) * (hi - lo);
+        }
+        let mut world = World::new(&WorldConfig {
+            gravity: 0.0,
+            cylinder: None,
+            ..WorldConfig::default()
+        })
+        .unwrap();
+        let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
+        let n = h.ndofs();
+        assert_eq!(n, 31);
+        let v = nalgebra::DVector::from_fn(n, |i, _| ((i * 37 % 17) as f64 / 8.0 - 1.0) * 0.7);
+        let physics = &mut world.physics;
+        let (mb, _) = physics.multibody_joints.get_mut(h.root_joint()).unwrap();
+        mb.generalized_velocity_mut().copy_from(&v);
+        // Reassembles the mass matrix at the current configuration (dt = 0: M + armature, and
+        // the armature is zero).
+        mb.dof_inverse_inertia(&physics.bodies);
+        let (mut energy, mut momentum) = (0.0, nalgebra::DVector::zeros(n));
+        for link in mb.links() {
+            let rb = &physics.bodies[link.rigid_body_handle()];
+            let j = mb.body_jacobian(link.link_id());
+            let vi = j * &v;
+            let (lin, ang) = (vi.fixed_rows::<3>(0), vi.fixed_rows::<3>(3));
+            let i_w = world_inertia(rb);
+            let i_w = Matrix3::from_fn(|r, c| i_w.col(c)[r]);
+            let hi = nalgebra::Vector6::from_iterator(
+                (lin * rb.mass()).iter().chain((i_w * ang).iter()).copied(),
+            );
+            energy += 0.5 * vi.dot(&hi);
+            momentum += j.transpose() * hi;
+        }
+        let mut back = momentum.clone();
+        mb.inv_augmented_mass().solve_mut(&mut back);
+        let v_err = (&back - &v).amax() / v.amax();
+        let e_err = (0.5 * momentum.dot(&back) - energy).abs() / energy;
+        eprintln!(
+            "M^-1 M v vs v: {v_err:.1e} (relative); kinetic energy {energy:.4} J, {e_err:.1e}"
+        );
+        assert!(v_err < 1e-11, "{v_err}");
+        assert!(e_err < 1e-12, "{e_err}");
+    }
+
     #[test]
     fn euler_axes_give_the_relative_angular_velocity() {
         let axes = [Vector3::y(), Vector3::x(), Vector3::z()];

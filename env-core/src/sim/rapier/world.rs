@@ -181,6 +181,11 @@ pub struct WorldConfig {
     /// Recompute the manifolds of cylinder pairs every step ([`CylinderContactDispatcher`]).
     /// Only a test that demonstrates the energy pump should turn it off.
     pub cylinder_contact_fix: bool,
+    /// Solver substeps between rebuilds of the multibody mass matrix: 1 rebuilds it at every
+    /// substep (rapier's behaviour), `k` at the step's start and every `k` substeps, the substeps
+    /// between reusing it (the vendored rapier's `multibody_mass_matrix_interval`,
+    /// `vendor/README.md`). The rebuild is most of a multi-substep step's cost.
+    pub mass_matrix_interval: usize,
 }
 
 impl Default for WorldConfig {
@@ -194,6 +199,7 @@ impl Default for WorldConfig {
             floor: FloorConfig::default(),
             cylinder: Some(CylinderConfig::default()),
             cylinder_contact_fix: true,
+            mass_matrix_interval: 1,
         }
     }
 }
@@ -211,6 +217,12 @@ impl WorldConfig {
             return Err(EnvError::config(
                 "substeps",
                 format!("must be in 1..=64, got {}", self.substeps),
+            ));
+        }
+        if self.mass_matrix_interval == 0 {
+            return Err(EnvError::config(
+                "mass_matrix_interval",
+                "must be >= 1 (substeps between mass-matrix rebuilds), got 0",
             ));
         }
         self.contact_softness.validate("contact_softness")?;
@@ -265,6 +277,7 @@ impl World {
         let p = &mut physics.integration_parameters;
         p.dt = config.dt;
         p.num_solver_iterations = config.substeps;
+        p.multibody_mass_matrix_interval = config.mass_matrix_interval;
         p.contact_softness = config.contact_softness.rapier();
         p.static_contact_softness = config.static_contact_softness.rapier();
         // Per-point Coulomb friction stores a tangent impulse per contact, which the contact
