@@ -46,6 +46,13 @@ impl PushDirection {
 
 /// Default physics step (s): one step per env step at 500 Hz.
 pub const PHYSICS_DT: f64 = 0.002;
+/// Solver substeps between rebuilds of the robot's mass matrix (`WorldConfig::mass_matrix_interval`):
+/// torque control's 6 substeps build it twice per step instead of six times. Measured with
+/// `FullBodyBalance` (`geta_torque_seeds`, seeds 0-19, 20 s; survived / cylinder below 0.01 rad/s
+/// within 10 s of the push): geta 40 N at 1: 20/20, 20/20; at 3: 20/20, 19/20; at 6: 20/20, 16/20;
+/// flat 20 N at 3 and at 6: 18/20 (as at 1). Position control (1 substep) is not affected.
+pub const MASS_MATRIX_INTERVAL: usize = 3;
+
 /// Default solver substeps and softness of every contact (feet on the cylinder, cylinder on the
 /// floor) under torque control, and under position control (see the env's module docs for the
 /// measurements: the torque loop needs stiff contacts, the servos hold only on soft ones).
@@ -159,6 +166,7 @@ impl CylinderBalanceConfig {
                 friction: self.friction,
                 ..CylinderConfig::default()
             }),
+            mass_matrix_interval: MASS_MATRIX_INTERVAL,
             ..WorldConfig::default()
         }
     }
