@@ -420,6 +420,11 @@ fn bad_configuration_names_the_parameter() {
         ..WorldConfig::default()
     });
     assert!(e.contains("cylinder.inertia"), "{e}");
+    let e = bad(WorldConfig {
+        mass_matrix_interval: 0,
+        ..WorldConfig::default()
+    });
+    assert!(e.contains("mass_matrix_interval"), "{e}");
     let mut world = floor_only();
     let e = world
         .add_push(Push {
