@@ -43,6 +43,46 @@ pub fn max_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// The machine's own limit for `threads` threads, the anchor of the batch's 2-thread scaling: pure
+/// floating-point work (a dependent multiply-add chain per thread in L1, one hand-off per call) on a rayon pool for about `seconds`. Returns work units (10⁴ multiply-adds) per second, so
+/// the 2-thread / 1-thread ratio of two calls is what two cores give this process right now.
+pub fn compute_anchor(threads: usize, seconds: f64) -> Result<f64, EnvError> {
+    let limit = max_threads();
+    if threads == 0 || threads > limit {
+        return Err(EnvError::config(
+            "num_threads",
+            format!("must be an integer in 1..={limit}, got {threads}"),
+        ));
+    }
+    if !(seconds > 0.0 && seconds <= 60.0) {
+        return Err(EnvError::config(
+            "seconds",
+            format!("must be in (0, 60], got {seconds}"),
+        ));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| EnvError::config("num_threads", format!("cannot start threads: {e}")))?;
+    let budget = std::time::Duration::from_secs_f64(seconds);
+    let start = std::time::Instant::now();
+    let units: u64 = pool
+        .broadcast(|_| {
+            let (mut x, mut units) = (1.0f64, 0u64);
+            while start.elapsed() < budget {
+                for _ in 0..10_000 {
+                    // Opaque to the optimizer, which would otherwise fold the chain away.
+                    x = std::hint::black_box(x) * 0.999_999_9 + 1e-7;
+                }
+                units += 1;
+            }
+            units
+        })
+        .into_iter()
+        .sum();
+    Ok(units as f64 / start.elapsed().as_secs_f64())
+}
+
 /// Output buffers of one batched step, each `num_envs` rows long.
 pub struct StepBuffers<'a> {
     pub obs: &'a mut [f32],
@@ -472,6 +512,16 @@ mod tests {
         for mode in [AutoresetMode::NextStep, AutoresetMode::SameStep] {
             assert_eq!(rollout(1, mode), rollout(2, mode));
         }
+    }
+
+    #[test]
+    fn the_compute_anchor_counts_work_and_refuses_bad_threads() {
+        // 10⁴ dependent multiply-adds take at least 10⁴ cycles: under 10⁶ units/s at any clock.
+        let rate = compute_anchor(1, 0.05).unwrap();
+        assert!(rate > 0.0 && rate < 1e6, "{rate}");
+        assert!(compute_anchor(0, 0.05).is_err());
+        assert!(compute_anchor(max_threads() + 1, 0.05).is_err());
+        assert!(compute_anchor(1, 0.0).is_err());
     }
 
     #[test]

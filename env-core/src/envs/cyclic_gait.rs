@@ -26,7 +26,7 @@ use crate::rng::Rng;
 use crate::sim::models::impact::{
     com_position, landing_configuration, physical_impact, FlatState, HipMass, ImpactParams,
 };
-use crate::sim::models::{FlatFoot, PlanarModel, SagittalParams};
+use crate::sim::models::{Dynamics as ModelDynamics, FlatFoot, PlanarModel, SagittalParams};
 use nalgebra::{DMatrix, Point3, SMatrix, SVector, Vector2, Vector3, Vector4};
 use std::sync::OnceLock;
 
@@ -331,6 +331,10 @@ pub struct CyclicGait {
     roll_history: Vec<f64>,
     time: f64,
     normal_force: f64,
+    /// The nonlinear dynamics at the state the contact check last saw: the next step's first RK4
+    /// stage starts there (only its input differs). Keyed by the state, so a landing or a reset never
+    /// pairs with a stale one.
+    kept: Option<(FlatState, ModelDynamics<4>)>,
     impact_margin: f64,
     terms: [f64; 3],
     episode: Episode,
@@ -398,6 +402,7 @@ impl CyclicGait {
             roll_history: vec![0.0; n],
             time: 0.0,
             normal_force: 0.0,
+            kept: None,
             impact_margin: 0.0,
             terms: [0.0; 3],
             episode: Episode::NotStarted,
@@ -449,14 +454,24 @@ impl CyclicGait {
         [fb[0] + held[0], fb[1] + held[1]]
     }
 
-    fn derivative(&self, x: &FlatState, held: &[f64; 2]) -> FlatState {
+    /// ẋ at `x`; `kept` is the nonlinear model's dynamics at `x` if already known.
+    fn derivative(
+        &self,
+        x: &FlatState,
+        held: &[f64; 2],
+        kept: Option<&ModelDynamics<4>>,
+    ) -> FlatState {
         let u = self.input(x, held);
         match self.config.dynamics {
             Dynamics::Linear => self.a_sim * x + self.b_sim * SVector::<f64, 2>::new(u[0], u[1]),
             Dynamics::Nonlinear => {
                 let q = x.fixed_rows::<4>(0).into_owned();
                 let qd = x.fixed_rows::<4>(4).into_owned();
-                let qdd = self.plant.acceleration(&q, &qd, &u, 0.0);
+                let force = self.plant.input_force(&u);
+                let qdd = match kept {
+                    Some(dynamics) => dynamics.acceleration(&force, 0.0),
+                    None => self.plant.dynamics(&q, &qd).acceleration(&force, 0.0),
+                };
                 let mut d = FlatState::zeros();
                 d.fixed_rows_mut::<4>(0).copy_from(&qd);
                 d.fixed_rows_mut::<4>(4).copy_from(&qdd);
@@ -469,11 +484,13 @@ impl CyclicGait {
     fn integrate(&mut self, held: &[f64; 2]) -> bool {
         let h = self.config.dt / self.config.substeps as f64;
         let mut x = self.x;
-        for _ in 0..self.config.substeps {
-            let k1 = self.derivative(&x, held);
-            let k2 = self.derivative(&(x + k1 * (h / 2.0)), held);
-            let k3 = self.derivative(&(x + k2 * (h / 2.0)), held);
-            let k4 = self.derivative(&(x + k3 * h), held);
+        let kept = self.kept.take();
+        for k in 0..self.config.substeps {
+            let start = kept.as_ref().filter(|(at, _)| k == 0 && *at == x);
+            let k1 = self.derivative(&x, held, start.map(|(_, d)| d));
+            let k2 = self.derivative(&(x + k1 * (h / 2.0)), held, None);
+            let k3 = self.derivative(&(x + k2 * (h / 2.0)), held, None);
+            let k4 = self.derivative(&(x + k3 * h), held, None);
             x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
         }
         let ok = x.iter().all(|v| v.is_finite())
@@ -509,8 +526,10 @@ impl CyclicGait {
         let q = self.x.fixed_rows::<4>(0).into_owned();
         let qd = self.x.fixed_rows::<4>(4).into_owned();
         let u = self.input(&self.x, held);
-        let qdd = self.plant.acceleration(&q, &qd, &u, 0.0);
-        self.normal_force = self.plant.contact_normal_force(&q, &qd, &qdd, 0.0);
+        let dynamics = self.plant.dynamics(&q, &qd);
+        let qdd = dynamics.acceleration(&self.plant.input_force(&u), 0.0);
+        self.normal_force = dynamics.support.at(&qdd, 0.0).0;
+        self.kept = Some((self.x, dynamics));
     }
 
     fn cop(&self) -> f64 {

@@ -52,7 +52,7 @@ impl<const N: usize, M: PlanarModel<N>> PlanarSim<N, M> {
             let f = push(t0 + k as f64 * h);
             match self.kept.take() {
                 Some((q, qd, d)) if k == 0 && q == self.q && qd == self.qd => {
-                    let k1v = d.acceleration(&self.model.generalized_force(&q, u, f));
+                    let k1v = d.acceleration(&self.model.input_force(u), f);
                     rk4_step_from(&self.model, &mut self.q, &mut self.qd, k1v, u, f, h);
                 }
                 _ => rk4_step(&self.model, &mut self.q, &mut self.qd, u, f, h),
@@ -70,11 +70,13 @@ impl<const N: usize, M: PlanarModel<N>> PlanarSim<N, M> {
         ok
     }
 
-    /// q̈ at the current state under the given input and push; keeps the dynamics for the next step.
-    pub fn acceleration(&mut self, u: &[f64], push: f64) -> SVector<f64, N> {
+    /// The support force (normal, tangential; see [`crate::sim::models::Support`]) at the current
+    /// state under the given input and push; keeps the dynamics for the next step's first stage.
+    pub fn support_force(&mut self, u: &[f64], push: f64) -> (f64, f64) {
         let d = self.model.dynamics(&self.q, &self.qd);
         self.kept = Some((self.q, self.qd, d));
-        d.acceleration(&self.model.generalized_force(&self.q, u, push))
+        let qdd = d.acceleration(&self.model.input_force(u), push);
+        d.support.at(&qdd, push)
     }
 
     /// Writes [q, q̇] (or q alone) with optional Gaussian noise of standard deviation `noise`.

@@ -333,14 +333,12 @@ impl SagittalCylinder {
         let push = self.push_now;
         match &mut self.plant {
             Plant::Flat(s) => {
-                let qdd = s.acceleration(u, push);
+                self.normal_force = s.support_force(u, push).0;
                 self.cop = s.model.params.r0 * s.q[1];
-                self.normal_force = s.model.contact_normal_force(&s.q, &s.qd, &qdd, push);
             }
             Plant::Geta(s) => {
-                let qdd = s.acceleration(u, push);
-                let (cop, normal) = s.model.cop_offset(&s.q, &s.qd, &qdd, u[0], push);
-                self.cop = cop;
+                let (normal, tangential) = s.support_force(u, push);
+                self.cop = s.model.cop(normal, tangential, u[0]);
                 self.normal_force = normal;
             }
         }

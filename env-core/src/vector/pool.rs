@@ -23,9 +23,11 @@ use std::time::{Duration, Instant};
 /// for the first `BUSY`, then yields the core to whatever else is runnable (a policy's forward pass).
 const SPIN: Duration = Duration::from_micros(200);
 const BUSY: Duration = Duration::from_micros(30);
-/// Ranges per thread: enough to balance uneven envs (resets, terminations), few enough to stay
-/// contiguous.
-const CHUNKS_PER_THREAD: usize = 4;
+/// Ranges per thread: one large contiguous range each, so a thread's envs and output rows are one
+/// block and only one row boundary is shared between threads. The envs of one batch cost about the
+/// same (a reset is cheaper than a step), so finer ranges buy little balance; a thread that is late
+/// still loses its range to the caller, which claims whatever is left.
+const CHUNKS_PER_THREAD: usize = 1;
 
 /// The job being run, erased to `'static`: it lives on the caller's stack, and the caller does not
 /// return before every claimed range is done (see [`WorkerPool::run`]).

@@ -3,7 +3,10 @@
 //! θ0 rolls the cylinder, θ1 rolls the flat sole on the cylinder, θ2 is the ankle angle and l the
 //! telescopic link's extension. The sole touches the cylinder r0·θ1 ahead of the ankle (involute).
 
-use super::{mass_matrix, n, t, Linearization, PlanarModel, SagittalParams};
+use super::{
+    mass_matrix, normal_tangent, Dynamics, Linearization, PlanarModel, SagittalParams, SpdFactor,
+    Support,
+};
 use nalgebra::{DMatrix, Matrix2x4, Matrix4, Vector2, Vector4};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -17,6 +20,9 @@ pub struct FlatKinematics {
     pub ankle: Vector2<f64>,
     pub mass: Vector2<f64>,
     pub contact: Vector2<f64>,
+    /// The sole's normal n(φ) and tangent t(φ), φ = θ0 + θ1.
+    pub sole_n: Vector2<f64>,
+    pub sole_t: Vector2<f64>,
     pub j_a: Matrix2x4<f64>,
     pub b_a: Vector2<f64>,
     pub j_p: Matrix2x4<f64>,
@@ -28,6 +34,7 @@ impl FlatFoot {
         FlatFoot { params }
     }
 
+    #[inline(always)]
     pub fn kinematics(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> FlatKinematics {
         let SagittalParams { r0, l0, .. } = self.params;
         let (th0, th1, l) = (q[0], q[1], q[3]);
@@ -35,7 +42,7 @@ impl FlatFoot {
         let psi = phi + q[2];
         let (phid, psid) = (qd[0] + qd[1], qd[0] + qd[1] + qd[2]);
         let len = l0 + l;
-        let (nphi, tphi, npsi, tpsi) = (n(phi), t(phi), n(psi), t(psi));
+        let ((nphi, tphi), (npsi, tpsi)) = (normal_tangent(phi), normal_tangent(psi));
         let ex = Vector2::new(1.0, 0.0);
 
         let centre = Vector2::new(r0 * th0, r0);
@@ -59,6 +66,8 @@ impl FlatFoot {
             ankle,
             mass,
             contact,
+            sole_n: nphi,
+            sole_t: tphi,
             j_a,
             b_a,
             j_p,
@@ -75,20 +84,12 @@ impl FlatFoot {
         qdd: &Vector4<f64>,
         push: f64,
     ) -> f64 {
-        let SagittalParams { m1, m2, g, .. } = self.params;
-        let k = self.kinematics(q, qd);
-        let ez = Vector2::new(0.0, g);
-        let acc_a = k.j_a * qdd + k.b_a;
-        let acc_p = k.j_p * qdd + k.b_p;
-        let force = (acc_a + ez) * m1 + (acc_p + ez) * m2 - Vector2::new(push, 0.0);
-        force.dot(&n(q[0] + q[1]))
+        self.dynamics(q, qd).support.at(qdd, push).0
     }
-}
 
-impl PlanarModel<4> for FlatFoot {
-    const INPUTS: usize = 2;
-
-    fn mass_bias(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> (Matrix4<f64>, Vector4<f64>) {
+    /// M and h from the kinematics of their state.
+    #[inline(always)]
+    fn mass_bias_of(&self, k: &FlatKinematics) -> (Matrix4<f64>, Vector4<f64>) {
         let SagittalParams {
             m0,
             i0,
@@ -100,7 +101,6 @@ impl PlanarModel<4> for FlatFoot {
             g,
             ..
         } = self.params;
-        let k = self.kinematics(q, qd);
         // The rotational inertias, whose angular velocity weights are (1, 0, 0, 0) for the cylinder,
         // (1, 1, 0, 0) for the foot and (1, 1, 1, 0) for the body: entry (i, j) sums those of the
         // bodies turning with both i and j.
@@ -110,15 +110,42 @@ impl PlanarModel<4> for FlatFoot {
         let h = k.j_a.transpose() * (k.b_a + ez) * m1 + k.j_p.transpose() * (k.b_p + ez) * m2;
         (m, h)
     }
+}
+
+impl PlanarModel<4> for FlatFoot {
+    const INPUTS: usize = 2;
+
+    fn mass_bias(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> (Matrix4<f64>, Vector4<f64>) {
+        self.mass_bias_of(&self.kinematics(q, qd))
+    }
 
     fn generalized_force(&self, q: &Vector4<f64>, u: &[f64], push: f64) -> Vector4<f64> {
-        let f_act = self.params.gravity_compensation() + u[1];
-        let mut force = Vector4::new(0.0, 0.0, u[0], f_act);
+        let mut force = self.input_force(u);
         if push != 0.0 {
             let k = self.kinematics(q, &Vector4::zeros());
             force += k.j_p.transpose() * Vector2::new(push, 0.0);
         }
         force
+    }
+
+    #[inline(always)]
+    fn input_force(&self, u: &[f64]) -> Vector4<f64> {
+        Vector4::new(0.0, 0.0, u[0], self.params.gravity_compensation() + u[1])
+    }
+
+    #[inline(always)]
+    fn dynamics(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Dynamics<4> {
+        let SagittalParams { m1, m2, g, .. } = self.params;
+        let k = self.kinematics(q, qd);
+        let (m, h) = self.mass_bias_of(&k);
+        // The cylinder carries both point masses through the sole.
+        let points = [(m1, &k.j_a, &k.b_a), (m2, &k.j_p, &k.b_p)];
+        Dynamics {
+            factor: SpdFactor::new(&m),
+            h,
+            push: k.j_p.row(0).transpose(),
+            support: Support::of_points(&points, g, &k.sole_n, &k.sole_t),
+        }
     }
 
     fn energy(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> f64 {

@@ -1,6 +1,6 @@
 //! Frontal cart-pendulum (spec §3): q = [y, θ], the base (COP) position and the pendulum angle.
 
-use super::{FrontalParams, Linearization, PlanarModel};
+use super::{sin_cos, Dynamics, FrontalParams, Linearization, PlanarModel, SpdFactor, Support};
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -13,6 +13,21 @@ impl Frontal {
         Frontal { params }
     }
 
+    /// M and h at pendulum angle θ given as (sin θ, cos θ).
+    #[inline(always)]
+    fn mass_bias_at(&self, (s, c): (f64, f64), qd: &Vector2<f64>) -> (Matrix2<f64>, Vector2<f64>) {
+        let FrontalParams {
+            m_b,
+            m_p,
+            i_p,
+            l0,
+            g,
+        } = self.params;
+        let m = Matrix2::new(m_b + m_p, m_p * l0 * c, m_p * l0 * c, m_p * l0 * l0 + i_p);
+        let h = Vector2::new(-m_p * l0 * s * qd[1] * qd[1], -m_p * g * l0 * s);
+        (m, h)
+    }
+
     /// Lateral position of the pendulum mass (the COM of the body above the feet).
     pub fn com_y(&self, q: &Vector2<f64>) -> f64 {
         q[0] + self.params.l0 * q[1].sin()
@@ -23,21 +38,29 @@ impl PlanarModel<2> for Frontal {
     const INPUTS: usize = 1;
 
     fn mass_bias(&self, q: &Vector2<f64>, qd: &Vector2<f64>) -> (Matrix2<f64>, Vector2<f64>) {
-        let FrontalParams {
-            m_b,
-            m_p,
-            i_p,
-            l0,
-            g,
-        } = self.params;
-        let (s, c) = q[1].sin_cos();
-        let m = Matrix2::new(m_b + m_p, m_p * l0 * c, m_p * l0 * c, m_p * l0 * l0 + i_p);
-        let h = Vector2::new(-m_p * l0 * s * qd[1] * qd[1], -m_p * g * l0 * s);
-        (m, h)
+        self.mass_bias_at(sin_cos(q[1]), qd)
     }
 
     fn generalized_force(&self, q: &Vector2<f64>, u: &[f64], push: f64) -> Vector2<f64> {
-        Vector2::new(u[0] + push, push * self.params.l0 * q[1].cos())
+        Vector2::new(u[0] + push, push * self.params.l0 * sin_cos(q[1]).1)
+    }
+
+    #[inline(always)]
+    fn input_force(&self, u: &[f64]) -> Vector2<f64> {
+        Vector2::new(u[0], 0.0)
+    }
+
+    #[inline(always)]
+    fn dynamics(&self, q: &Vector2<f64>, qd: &Vector2<f64>) -> Dynamics<2> {
+        let (s, c) = sin_cos(q[1]);
+        let (m, h) = self.mass_bias_at((s, c), qd);
+        Dynamics {
+            factor: SpdFactor::new(&m),
+            h,
+            push: Vector2::new(1.0, self.params.l0 * c),
+            // The base is the COP itself: the env bounds its position, not a force.
+            support: Support::none(),
+        }
     }
 
     fn energy(&self, q: &Vector2<f64>, qd: &Vector2<f64>) -> f64 {

@@ -3,7 +3,10 @@
 //! The geta teeth hold the foot rigidly to the cylinder, so the robot is hinged at the ankle, at
 //! distance ρ from the cylinder axis; the foot turns with the cylinder.
 
-use super::{mass_matrix, n, t, GetaGeometry, Linearization, PlanarModel, SagittalParams};
+use super::{
+    mass_matrix, normal_tangent, Dynamics, GetaGeometry, Linearization, PlanarModel,
+    SagittalParams, SpdFactor, Support,
+};
 use nalgebra::{DMatrix, Matrix2x3, Matrix3, Vector2, Vector3};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -15,6 +18,9 @@ pub struct GetaFoot {
 pub struct GetaKinematics {
     pub ankle: Vector2<f64>,
     pub mass: Vector2<f64>,
+    /// The foot's normal n(θ0) and tangent t(θ0): it turns with the cylinder.
+    pub foot_n: Vector2<f64>,
+    pub foot_t: Vector2<f64>,
     pub j_a: Matrix2x3<f64>,
     pub b_a: Vector2<f64>,
     pub j_p: Matrix2x3<f64>,
@@ -30,6 +36,7 @@ impl GetaFoot {
         self.geometry.rho(self.params.r0)
     }
 
+    #[inline(always)]
     pub fn kinematics(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> GetaKinematics {
         let SagittalParams { r0, l0, .. } = self.params;
         let rho = self.rho();
@@ -37,14 +44,14 @@ impl GetaFoot {
         let psi = q[0] + q[1];
         let psid = qd[0] + qd[1];
         let len = l0 + l;
-        let (npsi, tpsi) = (n(psi), t(psi));
+        let ((npsi, tpsi), (n0, t0)) = (normal_tangent(psi), normal_tangent(th0));
         let ex = Vector2::new(1.0, 0.0);
 
-        let ankle = Vector2::new(r0 * th0, r0) + n(th0) * rho;
+        let ankle = Vector2::new(r0 * th0, r0) + n0 * rho;
         let mass = ankle + npsi * len;
         let mut j_a = Matrix2x3::zeros();
-        j_a.set_column(0, &(ex * r0 + t(th0) * rho));
-        let b_a = -n(th0) * (rho * qd[0] * qd[0]);
+        j_a.set_column(0, &(ex * r0 + t0 * rho));
+        let b_a = -n0 * (rho * qd[0] * qd[0]);
         let mut j_p = j_a;
         j_p.set_column(0, &(j_a.column(0) + tpsi * len));
         j_p.set_column(1, &(tpsi * len));
@@ -53,6 +60,8 @@ impl GetaFoot {
         GetaKinematics {
             ankle,
             mass,
+            foot_n: n0,
+            foot_t: t0,
             j_a,
             b_a,
             j_p,
@@ -71,26 +80,21 @@ impl GetaFoot {
         tau: f64,
         push: f64,
     ) -> (f64, f64) {
-        let SagittalParams { m2, g, .. } = self.params;
-        let k = self.kinematics(q, qd);
-        let f = (k.j_p * qdd + k.b_p + Vector2::new(0.0, g)) * m2 - Vector2::new(push, 0.0);
-        cop_from_ankle_wrench(f, tau, q[0], self.geometry.h_t)
+        let (normal, tangential) = self.dynamics(q, qd).support.at(qdd, push);
+        (self.cop(normal, tangential, tau), normal)
     }
-}
 
-/// Moment balance about the ankle for a foot at angle θ0 whose COP plane lies h_t below the ankle
-/// (spec §4, (2.15) with the f_z repair): returns (s, normal load).
-pub fn cop_from_ankle_wrench(f: Vector2<f64>, tau: f64, theta0: f64, h_t: f64) -> (f64, f64) {
-    let (s0, c0) = theta0.sin_cos();
-    let normal = f.x * s0 + f.y * c0;
-    let s = -((f.x * c0 - f.y * s0) * h_t + tau) / normal;
-    (s, normal)
-}
+    /// Moment balance about the ankle for the foot's COP plane h_t below the ankle (spec §4, (2.15)
+    /// with the f_z repair): the COP offset s along the plane, from the link's force through the
+    /// ankle along the foot's normal and tangent (a [`Dynamics::support`]) and the ankle torque.
+    #[inline(always)]
+    pub fn cop(&self, normal: f64, tangential: f64, tau: f64) -> f64 {
+        -(tangential * self.geometry.h_t + tau) / normal
+    }
 
-impl PlanarModel<3> for GetaFoot {
-    const INPUTS: usize = 2;
-
-    fn mass_bias(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+    /// M and h from the kinematics of their state.
+    #[inline(always)]
+    fn mass_bias_of(&self, k: &GetaKinematics) -> (Matrix3<f64>, Vector3<f64>) {
         let SagittalParams {
             m0,
             i0,
@@ -102,7 +106,6 @@ impl PlanarModel<3> for GetaFoot {
             g,
             ..
         } = self.params;
-        let k = self.kinematics(q, qd);
         // Cylinder and foot turn together with weights (1, 0, 0), the body with (1, 1, 0).
         let turning = [m0 * r0 * r0 + i0 + i1 + i2, i2, 0.0];
         let m = mass_matrix(&k.j_a, m1, &k.j_p, m2, &turning);
@@ -110,9 +113,36 @@ impl PlanarModel<3> for GetaFoot {
         let h = k.j_a.transpose() * (k.b_a + ez) * m1 + k.j_p.transpose() * (k.b_p + ez) * m2;
         (m, h)
     }
+}
+
+impl PlanarModel<3> for GetaFoot {
+    const INPUTS: usize = 2;
+
+    fn mass_bias(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+        self.mass_bias_of(&self.kinematics(q, qd))
+    }
+
+    #[inline(always)]
+    fn input_force(&self, u: &[f64]) -> Vector3<f64> {
+        Vector3::new(0.0, u[0], self.params.gravity_compensation() + u[1])
+    }
+
+    #[inline(always)]
+    fn dynamics(&self, q: &Vector3<f64>, qd: &Vector3<f64>) -> Dynamics<3> {
+        let SagittalParams { m2, g, .. } = self.params;
+        let k = self.kinematics(q, qd);
+        let (m, h) = self.mass_bias_of(&k);
+        // The link's force through the ankle, seen in the foot's frame (the COP's moment balance).
+        Dynamics {
+            factor: SpdFactor::new(&m),
+            h,
+            push: k.j_p.row(0).transpose(),
+            support: Support::of_points(&[(m2, &k.j_p, &k.b_p)], g, &k.foot_n, &k.foot_t),
+        }
+    }
 
     fn generalized_force(&self, q: &Vector3<f64>, u: &[f64], push: f64) -> Vector3<f64> {
-        let mut force = Vector3::new(0.0, u[0], self.params.gravity_compensation() + u[1]);
+        let mut force = self.input_force(u);
         if push != 0.0 {
             force +=
                 self.kinematics(q, &Vector3::zeros()).j_p.transpose() * Vector2::new(push, 0.0);

@@ -16,28 +16,29 @@ mod geta;
 pub mod impact;
 mod params;
 mod spd;
+mod trig;
 
 pub use flat::FlatFoot;
 pub use frontal::Frontal;
 pub use geta::GetaFoot;
 pub use params::{FrontalParams, GetaGeometry, SagittalParams};
 pub use spd::SpdFactor;
+pub use trig::sin_cos;
 
 use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
 
-/// n(φ) = (sin φ, cos φ): the unit vector at angle φ clockwise from vertical.
-pub(crate) fn n(phi: f64) -> Vector2<f64> {
-    Vector2::new(phi.sin(), phi.cos())
-}
-
-/// t(φ) = (cos φ, −sin φ) = n′(φ).
-pub(crate) fn t(phi: f64) -> Vector2<f64> {
-    Vector2::new(phi.cos(), -phi.sin())
+/// (n(φ), t(φ)) from one [`sin_cos`]: n(φ) = (sin φ, cos φ) is the unit vector at angle φ clockwise
+/// from vertical, t(φ) = (cos φ, −sin φ) = n′(φ).
+#[inline(always)]
+pub(crate) fn normal_tangent(phi: f64) -> (Vector2<f64>, Vector2<f64>) {
+    let (s, c) = sin_cos(phi);
+    (Vector2::new(s, c), Vector2::new(c, -s))
 }
 
 /// The sagittal models' M = m1 J_aᵀ J_a + m2 J_pᵀ J_p + T (ankle and lump mass point Jacobians) with T(i, j) = `turning[max(i, j)]`, entry by entry over one
 /// triangle and mirrored, so it is exactly symmetric (the matrix products and rank-one terms it
 /// replaces cost more than the factorization).
+#[inline(always)]
 pub(crate) fn mass_matrix<const N: usize>(
     j_a: &SMatrix<f64, 2, N>,
     m1: f64,
@@ -73,6 +74,9 @@ pub trait PlanarModel<const N: usize> {
     /// Generalized forces Q of the input `u` and a horizontal force `push` (N) on the lump mass.
     fn generalized_force(&self, q: &SVector<f64, N>, u: &[f64], push: f64) -> SVector<f64, N>;
 
+    /// The part of Q that does not depend on the state: the input `u` alone (no push).
+    fn input_force(&self, u: &[f64]) -> SVector<f64, N>;
+
     /// Total energy with `u = 0`, including the work potential of the constant inputs that `u = 0`
     /// stands for (gravity compensation of the leg), so it is conserved when `u = 0` and `push = 0`.
     fn energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64;
@@ -82,6 +86,7 @@ pub trait PlanarModel<const N: usize> {
 
     /// q̈ from the equations of motion. A singular M (only possible for a non-finite state) gives NaN,
     /// which the envs detect as divergence.
+    #[inline(always)]
     fn acceleration(
         &self,
         q: &SVector<f64, N>,
@@ -90,17 +95,12 @@ pub trait PlanarModel<const N: usize> {
         push: f64,
     ) -> SVector<f64, N> {
         self.dynamics(q, qd)
-            .acceleration(&self.generalized_force(q, u, push))
+            .acceleration(&self.input_force(u), push)
     }
 
-    /// The input-independent part of q̈ at (q, q̇): M factored, and h.
-    fn dynamics(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Dynamics<N> {
-        let (m, h) = self.mass_bias(q, qd);
-        Dynamics {
-            factor: SpdFactor::new(&m),
-            h,
-        }
-    }
+    /// The input-independent part of q̈ at (q, q̇), from one kinematics evaluation: M factored, h,
+    /// the push's generalized force and the support force.
+    fn dynamics(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Dynamics<N>;
 
     /// (A, B) of spec §4 from the linearization.
     fn state_space(&self) -> (DMatrix<f64>, DMatrix<f64>) {
@@ -108,23 +108,86 @@ pub trait PlanarModel<const N: usize> {
     }
 }
 
-/// M(q) factored and h(q, q̇) at one state: q̈ for any generalized force there costs two triangular
-/// solves. An env keeps it from the contact check at the end of a step for the first RK4 stage of the
-/// next, which differs only in the input (bit-identical to evaluating it afresh).
+/// Everything of one state (q, q̇) that q̈ and the contact check need, whatever the input: M factored,
+/// h, the push's generalized force and the support force, all from one kinematics evaluation. q̈ for
+/// any input then costs two triangular solves. An env keeps it from the contact check at the end of a
+/// step for the first RK4 stage of the next, which differs only in the input (bit-identical to
+/// evaluating it afresh).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dynamics<const N: usize> {
     /// `None` when M is not positive definite (a non-finite state).
     pub factor: Option<SpdFactor<N>>,
     pub h: SVector<f64, N>,
+    /// ∂Q/∂push: the generalized force of a unit horizontal push on the lump mass.
+    pub push: SVector<f64, N>,
+    pub support: Support<N>,
 }
 
 impl<const N: usize> Dynamics<N> {
-    /// q̈ = M⁻¹(Q − h); NaN when M was not positive definite, which the envs detect as divergence.
-    pub fn acceleration(&self, force: &SVector<f64, N>) -> SVector<f64, N> {
+    /// q̈ = M⁻¹(Q − h) with Q = `input` + `push` ∂Q/∂push; NaN when M was not positive definite,
+    /// which the envs detect as divergence.
+    #[inline(always)]
+    pub fn acceleration(&self, input: &SVector<f64, N>, push: f64) -> SVector<f64, N> {
         match &self.factor {
-            Some(f) => f.solve(&(force - self.h)),
+            Some(f) => f.solve(&(input + self.push * push - self.h)),
             None => SVector::repeat(f64::NAN),
         }
+    }
+}
+
+/// The force that the support (the cylinder under the sole, or the ankle for the geta's link) puts
+/// on the robot, as components along the support's normal n and tangent t: affine in q̈ and the push,
+/// (f_n, f_t) = rows q̈ + offset + push · per_push. It is the robot's m(p̈ + g e_z) summed over its
+/// point masses, less the push (Newton, spec §1 Kane form p̈ = J q̈ + b).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Support<const N: usize> {
+    rows: SMatrix<f64, 2, N>,
+    offset: Vector2<f64>,
+    per_push: Vector2<f64>,
+}
+
+impl<const N: usize> Support<N> {
+    /// No support force (a model without a contact check).
+    pub fn none() -> Self {
+        Support {
+            rows: SMatrix::zeros(),
+            offset: Vector2::zeros(),
+            per_push: Vector2::zeros(),
+        }
+    }
+
+    /// From the point masses (m, J, b) and the support's unit normal and tangent.
+    #[inline(always)]
+    pub(crate) fn of_points(
+        points: &[(f64, &SMatrix<f64, 2, N>, &Vector2<f64>)],
+        g: f64,
+        normal: &Vector2<f64>,
+        tangent: &Vector2<f64>,
+    ) -> Self {
+        let mut jacobian = SMatrix::<f64, 2, N>::zeros();
+        let mut offset = Vector2::zeros();
+        for &(m, j, b) in points {
+            jacobian += j * m;
+            offset += (b + Vector2::new(0.0, g)) * m;
+        }
+        let mut rows = SMatrix::<f64, 2, N>::zeros();
+        for c in 0..N {
+            let col = jacobian.column(c);
+            rows[(0, c)] = normal.dot(&col);
+            rows[(1, c)] = tangent.dot(&col);
+        }
+        Support {
+            rows,
+            offset: Vector2::new(normal.dot(&offset), tangent.dot(&offset)),
+            per_push: Vector2::new(-normal.x, -tangent.x),
+        }
+    }
+
+    /// (normal, tangential) force at acceleration `qdd` under `push`.
+    #[inline(always)]
+    pub fn at(&self, qdd: &SVector<f64, N>, push: f64) -> (f64, f64) {
+        let f = self.rows * qdd + self.offset + self.per_push * push;
+        (f.x, f.y)
     }
 }
 
@@ -158,6 +221,7 @@ impl Linearization {
 }
 
 /// One classical RK4 step of length `h` with the input and push held constant (zero-order hold).
+#[inline]
 pub fn rk4_step<const N: usize, M: PlanarModel<N>>(
     model: &M,
     q: &mut SVector<f64, N>,
@@ -171,6 +235,7 @@ pub fn rk4_step<const N: usize, M: PlanarModel<N>>(
 }
 
 /// [`rk4_step`] with its first stage's acceleration `k1v` at (q, q̇) already known.
+#[inline]
 pub fn rk4_step_from<const N: usize, M: PlanarModel<N>>(
     model: &M,
     q: &mut SVector<f64, N>,

@@ -21,6 +21,7 @@ pub struct SpdFactor<const N: usize> {
 impl<const N: usize> SpdFactor<N> {
     /// The factor of M's lower triangle; `None` when M is not positive definite (only possible for a
     /// non-finite state).
+    #[inline(always)]
     pub fn new(m: &SMatrix<f64, N, N>) -> Option<Self> {
         let mut l = [[0.0f64; N]; N];
         // ld[i][k] = L_ik D_k, the products every later entry of row i needs.
@@ -48,6 +49,7 @@ impl<const N: usize> SpdFactor<N> {
     }
 
     /// x with L D Lᵀ x = b.
+    #[inline(always)]
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
         let l = &self.l;
         let mut y = [0.0f64; N];
