@@ -10,11 +10,16 @@ rows are skipped with the reason when it will not install). Every batch steps ze
 autoreset on. Ratios are against SyncVectorEnv of the same env and num_envs, and 2-thread over 1-thread
 rates, all measured in this run. "CPU / wall" is the CPU time the measuring process's threads got per wall
 second: about the thread count on an idle machine, less on a loaded one, where the 2-thread rows cannot
-scale. The machine's own 2-thread limit is measured in the same run, before the table: the same pure
-compute (sha256 of 1 MiB, which releases the GIL) in 1 and 2 threads of this process.
+scale. The machine's own 2-thread limit is measured in the same run, before the table, two ways: the
+same pure compute (sha256 of 1 MiB, which releases the GIL) in 1 and 2 Python threads of this process,
+and a pure floating-point chain on a rayon pool of 1 and 2 threads in Rust (``_native.compute_anchor``,
+one hand-off per call, no memory traffic): what two cores give a native compute loop right now.
 
     python evals/bench_vector.py [--seconds 1.0] [--envs 1,16,256] [--no-envpool] [--only ID,...]
-                                 [--no-references]
+                                 [--no-references] [--no-gymnasium]
+
+``--envs 1024,4096 --no-gymnasium --no-references`` measures the larger batches that amortize the
+per-call cost (one Python call, one hand-off to the pool) without the gymnasium vectorizers' rows.
 """
 
 from __future__ import annotations
@@ -157,6 +162,9 @@ def main() -> None:
     parser.add_argument("--no-envpool", action="store_true", help="skip the EnvPool rows")
     parser.add_argument("--only", default=None, help="measure only these comma-separated geta env ids")
     parser.add_argument("--no-references", action="store_true", help="skip MuJoCo and EnvPool rows")
+    parser.add_argument(
+        "--no-gymnasium", action="store_true", help="skip the SyncVectorEnv and AsyncVectorEnv rows"
+    )
     args = parser.parse_args()
     sizes = [int(s) for s in args.envs.split(",")]
     threads = [t for t in (1, 2) if t <= _native.MAX_THREADS]
@@ -167,7 +175,12 @@ def main() -> None:
         print(
             f"machine limit (sha256 of 1 MiB in Python threads, same run): 1 thread {one:,.0f} MiB/s "
             f"(CPU / wall {cpu1:.2f}), 2 threads {two:,.0f} MiB/s (CPU / wall {cpu2:.2f}): "
-            f"2t / 1t {two / one:.2f}\n"
+            f"2t / 1t {two / one:.2f}"
+        )
+        rayon = [_native.compute_anchor(t, args.seconds) for t in (1, 2)]
+        print(
+            f"machine limit (pure f64 chain on a rayon pool in Rust, same run): 1 thread "
+            f"{rayon[0]:,.0f} units/s, 2 threads {rayon[1]:,.0f} units/s: 2t / 1t {rayon[1] / rayon[0]:.2f}\n"
         )
     columns = ["env", "num_envs", "vectorizer", "threads", "steps/s", "sim s / wall s", "vs Sync"]
     print("| " + " | ".join([*columns, "2t / 1t", "CPU / wall"]) + " |")
@@ -190,9 +203,11 @@ def main() -> None:
         name = env_id + "".join(f" {k}={v}" for k, v in kwargs.items())
         dt = gym.make(env_id, **kwargs).unwrapped.dt
         for n in sizes:
-            sync = rate(SyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n), args.seconds)
-            row(name, n, "gymnasium SyncVectorEnv", 1, sync, dt)
-            if n <= MAX_ASYNC:
+            sync = None
+            if not args.no_gymnasium:
+                sync = rate(SyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n), args.seconds)
+                row(name, n, "gymnasium SyncVectorEnv", 1, sync, dt)
+            if n <= MAX_ASYNC and not args.no_gymnasium:
                 async_env = AsyncVectorEnv([partial(gym.make, env_id, **kwargs)] * n)
                 # The work runs in child processes: this process's CPU time says nothing.
                 row(name, n, "gymnasium AsyncVectorEnv", n, rate(async_env, args.seconds)[0], dt, sync[0])
@@ -204,7 +219,7 @@ def main() -> None:
                 )
                 measured = rate(env, args.seconds)
                 one = one or measured[0]
-                row(name, n, "geta (Rust)", t, measured, dt, sync[0], one if t > 1 else None)
+                row(name, n, "geta (Rust)", t, measured, dt, sync and sync[0], one if t > 1 else None)
                 env.close()
 
     for n in sizes if not args.no_references else []:

@@ -44,8 +44,9 @@ pub fn max_threads() -> usize {
 }
 
 /// The machine's own limit for `threads` threads, the anchor of the batch's 2-thread scaling: pure
-/// floating-point work (a dependent multiply-add chain per thread in L1, one hand-off per call) on a rayon pool for about `seconds`. Returns work units (10⁴ multiply-adds) per second, so
-/// the 2-thread / 1-thread ratio of two calls is what two cores give this process right now.
+/// floating-point work (a dependent multiply-add chain per thread in L1, one hand-off per call) on a
+/// rayon pool for about `seconds`. Returns work units (10⁴ multiply-adds) per second, so the
+/// 2-thread / 1-thread ratio of two calls is what two cores give this process right now.
 pub fn compute_anchor(threads: usize, seconds: f64) -> Result<f64, EnvError> {
     let limit = max_threads();
     if threads == 0 || threads > limit {

@@ -80,7 +80,10 @@ class VectorEnv:
         mask: npt.NDArray[np.bool_] | None = None,
         seeds: list[int | None] | None = None,
     ) -> None: ...
-    def step(self, actions: npt.NDArray[np.float64]) -> None: ...
+    def step(self, actions: npt.NDArray[np.float64] | npt.NDArray[np.float32]) -> None: ...
+
+def compute_anchor(num_threads: int, seconds: float) -> float:
+    """Pure-compute work units per second on ``num_threads`` rayon threads (the GIL released)."""
 
 class LqrBalancePolicy:
     """The observer-based LQR balance loop of each env in a batch."""

@@ -137,6 +137,7 @@ class GetaVectorEnv(VectorEnv):
         self._view_infos.update(zip(self._info_keys, self._info_views, strict=True))
         self._diverged = np.zeros(self.num_envs, dtype=bool)  # the bool view of "diverged", copy=False
         self._seeded = False
+        self._same_step = mode == AutoresetMode.SAME_STEP
 
     @property
     def num_threads(self) -> int:
@@ -175,25 +176,29 @@ class GetaVectorEnv(VectorEnv):
         return self._out(self._obs), self._infos(self._info, self._ones if mask is None else mask)
 
     def step(self, actions):
-        actions = np.asarray(actions, dtype=np.float64)
-        if actions.shape != self.action_space.shape:
-            raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
-        self._native.step(np.ascontiguousarray(actions))
+        try:
+            # The native step takes float64 and float32 arrays as they are (one copy into Rust).
+            self._native.step(actions)
+        except TypeError:
+            # Lists, other dtypes: converted once; an unconvertible batch raises numpy's error.
+            self._native.step(np.asarray(actions, dtype=np.float64))
         infos = self._infos(self._info, self._ones)
-        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP and self._has_final.any():
+        if self._same_step and self._has_final.any():
             ended = self._has_final.copy()
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(ended):
                 final_obs[i] = self._final_obs[i].copy()
             infos["final_obs"], infos["_final_obs"] = final_obs, ended
             infos["final_info"], infos["_final_info"] = self._infos(self._final_info, ended), ended
-        return (
-            self._out(self._obs),
-            self._out(self._rewards),
-            self._out(self._terminated),
-            self._out(self._truncated),
-            infos,
-        )
+        if self._copy:
+            return (
+                self._obs.copy(),
+                self._rewards.copy(),
+                self._terminated.copy(),
+                self._truncated.copy(),
+                infos,
+            )
+        return self._obs, self._rewards, self._terminated, self._truncated, infos
 
     def get_attr(self, name: str) -> tuple[Any, ...]:
         """One value per env of a documented attribute (see the class docstring)."""

@@ -1,12 +1,13 @@
-//! `geta._native.VectorEnv`: a batch of Rust envs stepped on a rayon pool, the GIL released, writing
-//! into numpy arrays allocated once.
+//! `geta._native.VectorEnv`: a batch of Rust envs stepped on a worker pool, the GIL released, writing
+//! into numpy arrays allocated once. A step's Python-side cost is a few hundred ns: the caller's
+//! actions are copied in, and the output arrays are written without numpy's borrow bookkeeping.
 
 use crate::convert::{env_error, kwargs_to_config};
 use env_core::vector::{AutoresetMode, Seeds, StepBuffers, VectorEnv};
 use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+    PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -21,6 +22,8 @@ pub struct PyVectorEnv {
     final_obs: Py<PyArray2<f32>>,
     final_info: Py<PyArray2<f64>>,
     has_final: Py<PyArray1<bool>>,
+    /// The batch's actions, copied in from the caller's array at each step.
+    actions: Vec<f64>,
 }
 
 #[pymethods]
@@ -53,7 +56,6 @@ impl PyVectorEnv {
         let inner = VectorEnv::new(env_id, &config, n, threads, mode, limit).map_err(env_error)?;
         let (od, id) = (inner.spec().obs_dim(), inner.spec().info_keys.len());
         Ok(PyVectorEnv {
-            inner,
             obs: PyArray2::zeros(py, [n, od], false).unbind(),
             rewards: PyArray1::zeros(py, n, false).unbind(),
             terminated: PyArray1::from_vec(py, vec![false; n]).unbind(),
@@ -62,6 +64,8 @@ impl PyVectorEnv {
             final_obs: PyArray2::zeros(py, [n, od], false).unbind(),
             final_info: PyArray2::zeros(py, [n, id], false).unbind(),
             has_final: PyArray1::from_vec(py, vec![false; n]).unbind(),
+            actions: vec![0.0; n * inner.spec().action_dim],
+            inner,
         })
     }
 
@@ -168,49 +172,97 @@ impl PyVectorEnv {
             .map_err(env_error)
     }
 
-    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+    /// Steps the batch with `actions`, a float64 or float32 numpy array of shape (num_envs,
+    /// action_dim) (a `TypeError` for anything else), writing the output arrays in place.
+    fn step(&mut self, py: Python<'_>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
         let n = self.inner.num_envs();
         let ad = self.inner.spec().action_dim;
-        if actions.shape() != [n, ad] {
+        // Copied in while the GIL is held (no Python thread can change them meanwhile), so the step
+        // runs on a private copy; float32 policies' actions are widened here, not by a numpy call.
+        let shape = if let Ok(a) = actions.cast::<PyArrayDyn<f64>>() {
+            let shape = a.shape().to_vec();
+            if shape == [n, ad] {
+                // SAFETY: read with the GIL held; no Rust borrow of the caller's array exists.
+                let view = unsafe { a.as_array() };
+                copy_into(&mut self.actions, view.iter().copied());
+            }
+            shape
+        } else if let Ok(a) = actions.cast::<PyArrayDyn<f32>>() {
+            let shape = a.shape().to_vec();
+            if shape == [n, ad] {
+                // SAFETY: as above.
+                let view = unsafe { a.as_array() };
+                copy_into(&mut self.actions, view.iter().map(|&v| f64::from(v)));
+            }
+            shape
+        } else {
+            return Err(PyTypeError::new_err(
+                "actions must be a float64 or float32 numpy array",
+            ));
+        };
+        if shape != [n, ad] {
             return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, {ad}), got {:?}",
-                actions.shape()
+                "actions must have shape ({n}, {ad}), got {shape:?}"
             )));
         }
-        let actions = actions.as_slice().map_err(|_| not_contiguous("actions"))?;
-        let mut obs = self.obs.bind(py).readwrite();
-        let mut rewards = self.rewards.bind(py).readwrite();
-        let mut terminated = self.terminated.bind(py).readwrite();
-        let mut truncated = self.truncated.bind(py).readwrite();
-        let mut info = self.info.bind(py).readwrite();
-        let mut final_obs = self.final_obs.bind(py).readwrite();
-        let mut final_info = self.final_info.bind(py).readwrite();
-        let mut has_final = self.has_final.bind(py).readwrite();
-        let buffers = StepBuffers {
-            obs: obs.as_slice_mut().map_err(|_| not_contiguous("obs"))?,
-            rewards: rewards
-                .as_slice_mut()
-                .map_err(|_| not_contiguous("rewards"))?,
-            terminated: terminated
-                .as_slice_mut()
-                .map_err(|_| not_contiguous("terminated"))?,
-            truncated: truncated
-                .as_slice_mut()
-                .map_err(|_| not_contiguous("truncated"))?,
-            info: info.as_slice_mut().map_err(|_| not_contiguous("info"))?,
-            final_obs: final_obs
-                .as_slice_mut()
-                .map_err(|_| not_contiguous("final_obs"))?,
-            final_info: final_info
-                .as_slice_mut()
-                .map_err(|_| not_contiguous("final_info"))?,
-            has_final: has_final
-                .as_slice_mut()
-                .map_err(|_| not_contiguous("has_final"))?,
+        // SAFETY: the output arrays are ours, allocated C-contiguous in `new` and never resized (the
+        // Python side holds them, which forbids a resize); no Rust borrow of them outlives a call.
+        // A Python thread reading them while the GIL is released sees a step in progress, as with any
+        // buffer a C extension fills without the GIL.
+        let buffers = unsafe {
+            StepBuffers {
+                obs: self
+                    .obs
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("obs"))?,
+                rewards: self
+                    .rewards
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("rewards"))?,
+                terminated: self
+                    .terminated
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("terminated"))?,
+                truncated: self
+                    .truncated
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("truncated"))?,
+                info: self
+                    .info
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("info"))?,
+                final_obs: self
+                    .final_obs
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("final_obs"))?,
+                final_info: self
+                    .final_info
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("final_info"))?,
+                has_final: self
+                    .has_final
+                    .bind(py)
+                    .as_slice_mut()
+                    .map_err(|_| not_contiguous("has_final"))?,
+            }
         };
-        let inner = &mut self.inner;
+        let (inner, actions) = (&mut self.inner, &self.actions);
         py.detach(|| inner.step(actions, buffers))
             .map_err(env_error)
+    }
+}
+
+/// Overwrites `dst` (already of the batch's size) with `values` in row-major order.
+fn copy_into(dst: &mut [f64], values: impl Iterator<Item = f64>) {
+    for (d, v) in dst.iter_mut().zip(values) {
+        *d = v;
     }
 }
 
@@ -218,8 +270,17 @@ fn not_contiguous(name: &str) -> PyErr {
     PyValueError::new_err(format!("{name} must be a C-contiguous array"))
 }
 
+/// Pure-compute work units per second on `num_threads` rayon threads for about `seconds`, the GIL
+/// released: the machine's own multi-thread limit, measured next to the batch (`evals/bench_vector.py`).
+#[pyfunction]
+fn compute_anchor(py: Python<'_>, num_threads: usize, seconds: f64) -> PyResult<f64> {
+    py.detach(|| env_core::vector::compute_anchor(num_threads, seconds))
+        .map_err(env_error)
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVectorEnv>()?;
+    m.add_function(wrap_pyfunction!(compute_anchor, m)?)?;
     m.add("MAX_THREADS", env_core::vector::max_threads())?;
     Ok(())
 }
