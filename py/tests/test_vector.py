@@ -135,6 +135,24 @@ def test_metadata_spaces_and_zero_copy():
     assert np.shares_memory(info2["time"], info3["time"])
 
 
+def test_actions_of_any_float_layout_step_the_same():
+    # float64, float32 (widened in Rust), a transposed (non-contiguous) view, a list; ints convert.
+    base = (0.25 * np.arange(8).reshape(4, 2) - 0.9).astype(np.float32)
+    layouts = [base.astype(np.float64), base, np.ascontiguousarray(base.T).T, base.tolist()]
+    signs = np.sign(base).astype(np.int64)
+    results = []
+    for actions in [*layouts, signs, signs.astype(np.float64)]:
+        env = gym.make_vec(SAGITTAL, 4, vectorization_mode="vector_entry_point")
+        env.reset(seed=1)
+        results.append(env.step(actions)[0])
+    for r in results[1:4]:
+        np.testing.assert_array_equal(r, results[0])
+    np.testing.assert_array_equal(results[4], results[5])
+    assert not np.array_equal(results[0], results[4])
+    with pytest.raises(TypeError, match="float64 or float32"):
+        env._native.step(signs)
+
+
 def test_disabled_mode_resets_with_a_mask():
     env = gym.make_vec(
         SAGITTAL,
