@@ -7,9 +7,12 @@
 //! What the walk adds:
 //! - **feet:** a walking robot lifts one foot, so a foot off the cylinder ends the episode only
 //!   when both are off for more than `foot_off_time`;
-//! - **steps:** a foot that has been off the cylinder for at least `min_swing_time` and touches it
-//!   again completes a step; `steps` counts them and `roll_per_step` is the cylinder roll between
-//!   the last two step completions (the first: since the episode start);
+//! - **steps:** a step is a completed foot placement: a foot that has been off the cylinder for at
+//!   least `min_swing_time` lands and then stays on it for `min_stance_time` while carrying at
+//!   least `min_stance_force`. A swing foot that only taps the cylinder (hanging low in its lift)
+//!   leaves again before that and counts nothing. `steps` counts the placements and
+//!   `roll_per_step` is the cylinder roll between the last two landings (the first: since the
+//!   episode start);
 //! - **reward:** tracking the command (a bonus per completed step for a roll per step, or the
 //!   squared rolling-speed error every env step), upright, feet on the cylinder and effort.
 
@@ -65,36 +68,64 @@ impl Terms {
     }
 }
 
-/// Steps counted from the feet's contacts and the cylinder roll between them.
+/// Steps counted from the feet's contacts and the cylinder roll between their landings.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct StepCounter {
-    /// Time each foot has been off the cylinder (s).
+    /// Time each foot has been off the cylinder (s), and on it since it landed (s).
     off_time: [f64; 2],
+    on_time: [f64; 2],
+    /// The cylinder roll at the landing of a foot that was lifted and has not yet held its
+    /// placement (none once it holds, or while the foot has not been lifted).
+    landed_at: [Option<f64>; 2],
     steps: usize,
-    /// Cylinder roll (unwrapped, rad) at the last step completion, and the last step's roll.
+    /// Cylinder roll (unwrapped, rad) at the last counted landing, and the last step's roll.
     roll_at_step: f64,
     last_roll: f64,
 }
 
+/// What a landing must do to count as a foot placement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StepRule {
+    /// Off the cylinder at least this long before the landing (s).
+    min_swing: f64,
+    /// On the cylinder at least this long after it (s), carrying at least `min_force` (N) then.
+    min_stance: f64,
+    min_force: f64,
+}
+
 impl StepCounter {
-    /// Advances by `dt` with the feet's contact flags at cylinder roll `roll`; true when a step
-    /// was completed.
-    fn update(&mut self, contact: [bool; 2], roll: f64, dt: f64, min_swing: f64) -> bool {
-        let mut completed = false;
-        for (t, &c) in self.off_time.iter_mut().zip(&contact) {
-            if c {
-                completed |= *t >= min_swing;
-                *t = 0.0;
+    /// Advances by `dt` with the feet's normal forces on the cylinder (N; a foot touches when its
+    /// force is > 0) at cylinder roll `roll`; true when a step was completed.
+    fn update(&mut self, forces: [f64; 2], roll: f64, dt: f64, rule: &StepRule) -> bool {
+        let mut completed = None;
+        for f in 0..2 {
+            if forces[f] > 0.0 {
+                if self.off_time[f] >= rule.min_swing {
+                    self.landed_at[f] = Some(roll);
+                    self.on_time[f] = 0.0;
+                }
+                self.off_time[f] = 0.0;
+                self.on_time[f] += dt;
+                // Within half a tick, so that a hold of whole ticks is not lost to rounding.
+                let held = self.on_time[f] >= rule.min_stance - 0.5 * dt;
+                if held && forces[f] >= rule.min_force {
+                    if let Some(at) = self.landed_at[f].take() {
+                        completed = Some(at);
+                    }
+                }
             } else {
-                *t += dt;
+                // A tap that leaves before its placement holds is no step.
+                self.landed_at[f] = None;
+                self.on_time[f] = 0.0;
+                self.off_time[f] += dt;
             }
         }
-        if completed {
+        if let Some(at) = completed {
             self.steps += 1;
-            self.last_roll = roll - self.roll_at_step;
-            self.roll_at_step = roll;
+            self.last_roll = at - self.roll_at_step;
+            self.roll_at_step = at;
         }
-        completed
+        completed.is_some()
     }
 }
 
@@ -222,10 +253,13 @@ impl Env for CylinderWalk {
         self.track_roll();
         let forces = self.balance.contact_forces();
         let contact = forces.map(|f| f > 0.0);
-        let completed =
-            self.counter
-                .update(contact, self.roll, self.spec.dt, self.config.min_swing_time);
         let c = &self.config;
+        let rule = StepRule {
+            min_swing: c.min_swing_time,
+            min_stance: c.min_stance_time,
+            min_force: c.min_stance_force,
+        };
+        let completed = self.counter.update(forces, self.roll, self.spec.dt, &rule);
         let both_off = self.counter.off_time.iter().all(|&t| t > c.foot_off_time);
         let terminated = outcome.terminated || both_off;
         let rate = self.balance.cylinder().angvel().y;

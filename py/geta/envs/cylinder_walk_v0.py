@@ -27,9 +27,11 @@ class CylinderWalkEnv(GetaEnv):
     ``observe="privileged"`` 19 more (pelvis and cylinder state), 91 in all.
 
     ## Steps
-    A foot that has been off the cylinder for at least ``min_swing_time`` and touches it again completes
-    a step. ``info["steps"]`` counts them; ``info["roll_per_step"]`` is the cylinder roll (rad) between
-    the last two step completions (the first step's: since reset).
+    A step is a completed foot placement: a foot that has been off the cylinder for at least
+    ``min_swing_time`` lands and stays on it for ``min_stance_time`` while carrying at least
+    ``min_stance_force`` (a swing foot tapping the cylinder is no step). ``info["steps"]`` counts them;
+    ``info["roll_per_step"]`` is the cylinder roll (rad) between the last two counted landings (the
+    first step's: since reset).
 
     ## Rewards
     reward = alive + tracking + upright + feet + effort, each in ``info``:
@@ -69,6 +71,7 @@ class CylinderWalkEnv(GetaEnv):
     | ``max_cylinder_travel`` | 20 | termination: cylinder travel (m) |
     | ``foot_off_time`` | 0.05 | termination: both feet off the cylinder (s) |
     | ``min_swing_time`` | 0.05 | time a foot must be off the cylinder for its landing to complete a step (s) |
+    | ``min_stance_time``, ``min_stance_force`` | 0.1, 100 | a landing completes the step once the foot has stayed on the cylinder this long (s) and carries this normal force (N) |
     | ``healthy_reward``, ``tracking_weight``, ``upright_weight``, ``feet_weight``, ``effort_weight`` | 1, 100, 1, 0.5, 1e-3 | reward weights |
     | ``max_episode_steps`` | 20000 | gymnasium time limit (40 s) |
 

@@ -40,8 +40,8 @@ pub struct CylinderWalkConfig {
     pub command: Command,
     /// Time both feet may be off the cylinder at once (s).
     pub foot_off_time: f64,
-    /// A foot counts as lifted once it has been off the cylinder this long (s); its next contact
-    /// completes a step.
+    /// A foot counts as lifted once it has been off the cylinder this long (s); its next landing
+    /// completes a step once it holds (`min_stance_time`, `min_stance_force`).
     pub min_swing_time: f64,
     pub healthy_reward: f64,
     /// Roll-per-step command: the bonus at each completed step; speed command: the weight of the
@@ -50,6 +50,12 @@ pub struct CylinderWalkConfig {
     pub upright_weight: f64,
     pub feet_weight: f64,
     pub effort_weight: f64,
+    /// A landing is a foot placement (a step) once the foot has stayed on the cylinder this long
+    /// (s) and then carries at least `min_stance_force` (N): the static walk's swing foot taps the
+    /// cylinder for a few ms while it hangs low in its lift, which is no step. 0.1 s is the static
+    /// gait's touchdown settle time; 100 N is ~15% of the robot's weight.
+    pub min_stance_time: f64,
+    pub min_stance_force: f64,
     /// Set by the `roll_per_step` / `speed` kwargs (exactly one), checked in `validate`.
     given: [bool; 2],
 }
@@ -78,6 +84,8 @@ impl Default for CylinderWalkConfig {
             upright_weight: 1.0,
             feet_weight: 0.5,
             effort_weight: 1e-3,
+            min_stance_time: 0.1,
+            min_stance_force: 100.0,
             given: [false; 2],
         }
     }
@@ -116,6 +124,8 @@ impl Configure for CylinderWalkConfig {
         "upright_weight",
         "feet_weight",
         "effort_weight",
+        "min_stance_time",
+        "min_stance_force",
     ];
 
     fn set(&mut self, key: &str, value: &ConfigValue) -> Result<(), EnvError> {
@@ -138,6 +148,8 @@ impl Configure for CylinderWalkConfig {
             "upright_weight" => self.upright_weight = value.as_f64(key)?,
             "feet_weight" => self.feet_weight = value.as_f64(key)?,
             "effort_weight" => self.effort_weight = value.as_f64(key)?,
+            "min_stance_time" => self.min_stance_time = value.as_f64(key)?,
+            "min_stance_force" => self.min_stance_force = value.as_f64(key)?,
             _ => return Err(Self::unknown(key)),
         }
         Ok(())
@@ -171,6 +183,8 @@ impl Configure for CylinderWalkConfig {
         self.balance.validate()?;
         require_non_negative("foot_off_time", self.foot_off_time)?;
         require_positive("min_swing_time", self.min_swing_time)?;
+        require_non_negative("min_stance_time", self.min_stance_time)?;
+        require_non_negative("min_stance_force", self.min_stance_force)?;
         for (name, v) in [
             ("healthy_reward", self.healthy_reward),
             ("tracking_weight", self.tracking_weight),
@@ -190,7 +204,14 @@ mod tests {
 
     #[test]
     fn the_passed_through_kwargs_are_exactly_the_balance_envs_among_the_walks() {
-        let walk_own = ["roll_per_step", "speed", "foot_off_time", "min_swing_time"];
+        let walk_own = [
+            "roll_per_step",
+            "speed",
+            "foot_off_time",
+            "min_swing_time",
+            "min_stance_time",
+            "min_stance_force",
+        ];
         for key in <CylinderWalkConfig as Configure>::KEYS {
             let balance = <CylinderBalanceConfig as Configure>::KEYS.contains(key)
                 && !walk_own.contains(key)

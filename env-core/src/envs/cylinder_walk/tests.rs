@@ -11,37 +11,74 @@ fn kw(pairs: &[(&str, ConfigValue)]) -> Vec<(String, ConfigValue)> {
         .collect()
 }
 
-#[test]
-fn a_step_completes_when_a_lifted_foot_lands_and_carries_the_roll_since_the_last_one() {
-    let (dt, min_swing) = (0.01, 0.05);
-    let mut c = StepCounter::default();
-    let mut steps_at = vec![];
-    // Left foot up for 0.3 s while the cylinder rolls 0.1 rad; a 0.02 s bounce of the right foot
-    // (shorter than min_swing) is no step; then the right foot swings while it rolls 0.12 rad.
-    let mut roll = 0.0;
-    let mut k = 0;
-    let mut run = |contact: [bool; 2], ticks: usize, d_roll: f64, c: &mut StepCounter| {
+const RULE: StepRule = StepRule {
+    min_swing: 0.05,
+    min_stance: 0.1,
+    min_force: 100.0,
+};
+
+/// Runs `c` over (left N, right N, ticks, roll per tick) segments of 10 ms ticks; the ticks (from 1)
+/// at which a step completed, with its roll.
+fn count(c: &mut StepCounter, segments: &[(f64, f64, usize, f64)]) -> Vec<(usize, f64)> {
+    let (mut roll, mut k, mut steps_at) = (0.0, 0, vec![]);
+    for &(l, r, ticks, d_roll) in segments {
         for _ in 0..ticks {
             roll += d_roll;
             k += 1;
-            if c.update(contact, roll, dt, min_swing) {
+            if c.update([l, r], roll, 0.01, &RULE) {
                 steps_at.push((k, c.last_roll));
             }
         }
-    };
-    run([true, true], 10, 0.0, &mut c);
-    run([false, true], 30, 0.1 / 30.0, &mut c);
-    run([true, true], 10, 0.0, &mut c);
-    run([true, false], 2, 0.0, &mut c);
-    run([true, true], 10, 0.0, &mut c);
-    run([true, false], 20, 0.12 / 20.0, &mut c);
-    run([true, true], 5, 0.0, &mut c);
+    }
+    steps_at
+}
+
+#[test]
+fn a_step_completes_when_a_lifted_foot_lands_and_carries_the_roll_since_the_last_one() {
+    // Left foot up for 0.3 s while the cylinder rolls 0.1 rad; a 0.02 s bounce of the right foot
+    // (shorter than min_swing) is no step; then the right foot swings while it rolls 0.12 rad.
+    let mut c = StepCounter::default();
+    let steps_at = count(
+        &mut c,
+        &[
+            (300.0, 300.0, 10, 0.0),
+            (0.0, 600.0, 30, 0.1 / 30.0),
+            (300.0, 300.0, 20, 0.0),
+            (300.0, 0.0, 2, 0.0),
+            (300.0, 300.0, 20, 0.0),
+            (600.0, 0.0, 20, 0.12 / 20.0),
+            (300.0, 300.0, 15, 0.0),
+        ],
+    );
+    // Each placement counts once it has held 0.1 s = 10 ticks (landings at ticks 41 and 103), with
+    // the roll up to its landing.
     assert_eq!(c.steps, 2);
     assert_eq!(steps_at.len(), 2);
-    assert_eq!(steps_at[0].0, 41);
+    assert_eq!(steps_at[0].0, 50);
     assert!((steps_at[0].1 - 0.1).abs() < 1e-12, "{steps_at:?}");
-    assert_eq!(steps_at[1].0, 83);
+    assert_eq!(steps_at[1].0, 112);
     assert!((steps_at[1].1 - 0.12).abs() < 1e-12, "{steps_at:?}");
+}
+
+#[test]
+fn swing_foot_taps_are_no_steps() {
+    // The left foot lifts, taps the cylinder for 30 ms three times while it hangs low (each after
+    // more than min_swing in the air), and lands only at tick 141; a landing that carries under
+    // min_force is no placement either until it loads.
+    let mut c = StepCounter::default();
+    let mut segments = vec![(300.0, 300.0, 10, 0.0), (0.0, 600.0, 10, 0.0)];
+    for _ in 0..3 {
+        segments.push((40.0, 600.0, 3, 0.0));
+        segments.push((0.0, 600.0, 10, 0.0));
+    }
+    segments.push((0.0, 600.0, 81, 0.1 / 81.0));
+    segments.push((50.0, 600.0, 20, 0.0));
+    segments.push((300.0, 300.0, 5, 0.0));
+    let steps_at = count(&mut c, &segments);
+    assert_eq!(steps_at.len(), 1, "{steps_at:?}");
+    // Held 0.1 s by tick 150, but loaded only at tick 161.
+    assert_eq!(steps_at[0].0, 161);
+    assert!((steps_at[0].1 - 0.1).abs() < 1e-12, "{steps_at:?}");
 }
 
 #[test]
