@@ -1,5 +1,6 @@
 //! `StaticWalk` closing the loop on `geta/CylinderWalk-v0` (rapier): the env's own step counter and
-//! cylinder roll, not the controller's, judge the walk. `GETA_DEBUG=1` prints every phase change.
+//! cylinder roll, not the controller's, judge the walk. `GETA_DEBUG=1` prints every phase change;
+//! `GETA_WALK_SETTINGS` (key=value, comma-separated) overrides `WalkSettings` in the measurement.
 
 use baselines::balance::full_body::FullBodyConfig;
 use baselines::walk::{FootPhase, StaticWalk, WalkSettings, WalkTrace};
@@ -12,6 +13,16 @@ use env_core::model::humanoid::Feet;
 fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
     let kwargs: Vec<(String, ConfigValue)> = vec![];
     let mut env = CylinderWalk::from_kwargs(&kwargs).unwrap();
+    // GETA_WALK_SETTINGS="shift_ratio=0.9,unload_height=0.03" overrides the settings.
+    let mut settings = WalkSettings::default();
+    for kv in std::env::var("GETA_WALK_SETTINGS")
+        .unwrap_or_default()
+        .split(',')
+    {
+        if let Some((k, v)) = kv.split_once('=') {
+            settings.set(k, v.parse().unwrap()).unwrap();
+        }
+    }
     let mut c = StaticWalk::new(
         Feet::Geta,
         0.254,
@@ -19,7 +30,7 @@ fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
         0.1,
         1,
         FullBodyConfig::default(),
-        WalkSettings::default(),
+        settings,
     )
     .unwrap();
     env.reset(Some(seed)).unwrap();
@@ -28,7 +39,11 @@ fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
     let key = |k: &str| keys.iter().position(|x| *x == k).unwrap();
     let (mut obs32, mut obs, mut a) = (vec![0f32; od], vec![0.0; od], vec![0.0; nj]);
     let mut info = vec![0.0; keys.len()];
-    let debug = std::env::var("GETA_DEBUG").is_ok();
+    // GETA_DEBUG=n prints every n-th control step too (100 if not a number).
+    let debug_every = std::env::var("GETA_DEBUG")
+        .ok()
+        .map(|s| s.parse().unwrap_or(100));
+    let debug = debug_every.is_some();
     let mut steps = vec![];
     let mut phase = None;
     let mut traces = vec![];
@@ -42,7 +57,7 @@ fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
         env.info(&mut info);
         let t = c.trace(0);
         traces.push(*t);
-        if debug && (t.phase != phase || step % 100 == 0) {
+        if debug && (t.phase != phase || step % debug_every.unwrap_or(100) == 0) {
             eprintln!(
                 "t {:.3} {:?} ref steps {} roll {:.3} | env steps {} roll {:.4} cyl {:.4} tilt {:.3} F {:.0} {:.0} | COM y {:.3} ref {:.3} COP y {:.3} ref {:.3} | COP x {:.3} des {:.3} COM x {:.3} FT {:.0} {:.0}",
                 info[key("time")],
@@ -80,7 +95,9 @@ fn walk(seconds: f64, seed: u64) -> (Vec<(f64, f64)>, bool, Vec<WalkTrace>) {
 #[test]
 #[ignore = "measurement: 40 s of walking; run with --release --ignored --nocapture"]
 fn static_walk_measurement() {
-    let (steps, up, _) = walk(40.0, 0);
+    let seconds = std::env::var("GETA_WALK_SECONDS").map_or(40.0, |s| s.parse().unwrap());
+    let seed = std::env::var("GETA_WALK_SEED").map_or(0, |s| s.parse().unwrap());
+    let (steps, up, _) = walk(seconds, seed);
     eprintln!("up {up}, steps {steps:?}");
 }
 

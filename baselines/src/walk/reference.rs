@@ -82,7 +82,11 @@ pub struct WalkParams {
     pub shift_ratio: f64,
     /// How far S's target rises off the cylinder over the shift (m, reached after `shift_time`):
     /// under position control the servos, not the force weights of (2.28), must unload S. 0 keeps
-    /// it on the surface.
+    /// it on the surface. The swing runs this much higher and lands this high: the loaded support
+    /// leg sags by about as much, so a target on the surface drove S into the cylinder (the left
+    /// foot took 450 N within 0.1 s of its touchdown while the COM was still over the right foot,
+    /// and the robot tipped over P). After the landing S's target descends to the surface over
+    /// `shift_time` as the COM returns, loading S gradually.
     pub unload_height: f64,
     pub frontal_weight: f64,
     /// Lift, swing and touchdown durations (s).
@@ -198,6 +202,11 @@ pub struct StaticWalkReference {
     swing: Option<SwingPlan>,
     /// φ at lift-off: the step's roll.
     lift_roll: f64,
+    /// Time since S's swing plan landed (s), through the next step's a and b (S is then P): its
+    /// target's descent from `unload_height` to the surface. None from lift-off to the landing.
+    since_landing: Option<f64>,
+    /// S's height at lift-off (m): where the shift's rise had got to.
+    lift_start_height: f64,
     /// Roll of the completed steps (rad).
     rolled: f64,
     /// In the half step of a side-by-side start (P on top, no roll).
@@ -256,6 +265,8 @@ impl StaticWalkReference {
             swing_time: 0.0,
             swing: None,
             lift_roll: 0.0,
+            since_landing: None,
+            lift_start_height: 0.0,
             rolled: 0.0,
             half_step: false,
             com_offset: Vector2::zeros(),
@@ -370,14 +381,32 @@ impl StaticWalkReference {
         }
     }
 
+    /// The landed foot's height above the surface: `unload_height` at the landing, descending to 0
+    /// over `shift_time` (0 when no landing is under way).
+    fn landing_height(&self) -> f64 {
+        self.since_landing.map_or(0.0, |t| {
+            self.params.unload_height * (1.0 - min_jerk(t / self.params.shift_time))
+        })
+    }
+
     /// S's (β, h) and whether the swing plan has landed.
     fn swing_polar(&self) -> (f64, f64, bool) {
         match &self.swing {
             Some(plan) => {
                 let (_, pose) = plan.at(self.swing_time);
                 let beta = pose.position.x.atan2(pose.position.y);
-                let h = pose.position.norm() - plan.radius;
-                (beta, h, self.swing_time >= plan.duration())
+                let landed = self.swing_time >= plan.duration();
+                // The plan's clearance on top of a base that goes from the lift-off height to
+                // the landing height `unload_height` over the swing.
+                let h = if self.since_landing.is_some() {
+                    self.landing_height()
+                } else {
+                    let h0 = self.lift_start_height;
+                    let blend = min_jerk(self.swing_time / plan.duration());
+                    let base = h0 + (self.params.unload_height - h0) * blend;
+                    pose.position.norm() - plan.radius + base
+                };
+                (beta, h, landed)
             }
             None if self.machine.phase == FootPhase::Shift => {
                 let ramp = min_jerk(self.shift_elapsed / self.params.shift_time);
@@ -405,7 +434,13 @@ impl StaticWalkReference {
         let (s_foot, p_foot) = (self.machine.swing, self.machine.support());
         let phi = self.step_roll();
         let (s_beta, s_h, _) = self.swing_polar();
-        let support = self.foot_pose(self.support_angle(), 0.0, self.foot_y(p_foot));
+        // P is the foot that landed last step, still descending in this step's a and b.
+        let support_h = if self.swing.is_none() {
+            self.landing_height()
+        } else {
+            0.0
+        };
+        let support = self.foot_pose(self.support_angle(), support_h, self.foot_y(p_foot));
         let swing = self.foot_pose(s_beta, s_h, self.foot_y(s_foot));
         let feet = match s_foot {
             Foot::Left => [swing, support],
@@ -448,6 +483,9 @@ impl StaticWalkReference {
         if self.swing.is_some() {
             self.swing_time += self.params.dt;
         }
+        if let Some(t) = &mut self.since_landing {
+            *t += self.params.dt;
+        }
         let new = self.machine.update(sensors, self.params.dt);
         // The swing plan waits for the machine: it does not run past the end of the segment the
         // machine is in (a foot that rises slower than planned holds at the top of the lift).
@@ -471,6 +509,9 @@ impl StaticWalkReference {
                 }
                 FootPhase::Lift => {
                     self.lift_roll = lift_roll;
+                    self.since_landing = None;
+                    self.lift_start_height = self.params.unload_height
+                        * min_jerk(self.shift_elapsed / self.params.shift_time);
                     let support = self.support_angle();
                     let p = &self.params;
                     self.swing = Some(SwingPlan::new(
@@ -493,6 +534,9 @@ impl StaticWalkReference {
         let landed = self.machine.phase == FootPhase::TouchDown && self.swing_polar().2;
         if (landed || self.machine.steps != steps) && self.goal != 0.0 {
             self.replan(0.0)?;
+        }
+        if (landed || self.machine.steps != steps) && self.since_landing.is_none() {
+            self.since_landing = Some(0.0);
         }
         self.warm.copy_from_slice(&self.out.q);
         let warm = std::mem::take(&mut self.warm);

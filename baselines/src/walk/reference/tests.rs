@@ -232,3 +232,70 @@ fn a_side_by_side_start_makes_a_half_step_without_roll_then_rolls_alpha_per_step
         feet[s].translation
     );
 }
+
+#[test]
+fn a_landing_foot_descends_from_the_unload_height_instead_of_being_driven_into_the_cylinder() {
+    // Under position control the loaded support leg sags about `unload_height`, so a swing that
+    // lands on the surface drives S into the cylinder (450 N within 0.1 s of the touchdown on
+    // CylinderWalk-v0, tipping the robot over P). S lifts from the height the shift raised it to,
+    // lands that high and descends onto the surface over `shift_time`; no foot target jumps.
+    let robot = humanoid(Feet::Flat);
+    let params = WalkParams {
+        unload_height: 0.03,
+        ..WalkParams::default()
+    };
+    let mut w = walk(&robot, params).unwrap();
+    let height = |r: &WalkReference, f: usize| {
+        let p = r.feet[f].translation;
+        Vector2::new(p.x, p.z - params.axis_height).norm() - params.radius
+    };
+    let mut prev = w.reference().clone();
+    let mut landed_heights = vec![];
+    let mut ends = vec![];
+    for _ in 0..20_000 {
+        let sensors = w.ideal_sensors();
+        let r = w.tick(&sensors).unwrap().clone();
+        for f in 0..2 {
+            let jump = (height(&r, f) - height(&prev, f)).abs();
+            assert!(
+                jump < 3e-3,
+                "foot {f} target jumped {jump} m in {:?} of step {}",
+                r.phase,
+                r.steps
+            );
+        }
+        // The first tick of the touchdown with the swing plan landed.
+        if r.phase == FootPhase::TouchDown && landed_heights.len() == ends.len() {
+            let s = index_of(r.swing);
+            if w.swing_polar().2 {
+                landed_heights.push(height(&r, s));
+            }
+        }
+        if r.steps > prev.steps {
+            ends.push(r.roll);
+            // S carries load only once its target is on the surface.
+            assert!(height(&r, index_of(prev.swing)) < 1e-9);
+        }
+        prev = r;
+        if ends.len() == 3 {
+            break;
+        }
+    }
+    assert_eq!(ends.len(), 3, "{ends:?}");
+    for h in &landed_heights {
+        assert!((h - 0.03).abs() < 1e-9, "landed at {h}");
+    }
+    // The ideal sensors unload S as soon as its target leaves the surface, so b ends at once and
+    // S lifts when the roll is within roll_tol of α.
+    for pair in ends.windows(2) {
+        let roll = pair[1] - pair[0];
+        assert!((roll - 0.1).abs() <= params.thresholds.roll_tol, "{ends:?}");
+    }
+}
+
+fn index_of(f: Foot) -> usize {
+    match f {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
