@@ -124,33 +124,40 @@ def main() -> None:
         "changes (a roll, b shift, c lift, d swing, e touchdown). The first step is the half step from "
         "the feet side by side (no roll).",
         "",
-        "## Findings (issue 6 work, 15:00-16:00 UTC; `cargo test -p baselines --test walk_closed_loop "
-        "-- --ignored --nocapture`, `GETA_DEBUG=1` for a trace)",
+        "## Findings (issue 6 work, by hand; `cargo test --release -p baselines --test walk_closed_loop "
+        "-- --ignored --nocapture static_walk_measurement` with `GETA_WALK_SEED`, `GETA_WALK_SECONDS`, "
+        "`GETA_WALK_SETTINGS=key=value,...` and `GETA_DEBUG=n` for a trace every n control steps)",
         "",
-        "- **Not met:** no episode makes the 10 steps of 0.1 ± 0.01 rad. The half step from the start pose "
-        "(COM shift onto the right foot, lift, swing α behind, touchdown) completes in the closed loop "
-        "(seed 0: at 2.05 s here; at 6.07 s in the Rust test build, whose rounding differs: the loop is "
-        "marginal, so trajectories part); the robot then falls within ~0.8 s of the first roll (state a), "
-        "the COM running past the reference sideways and the body pitching.",
-        "- The env's step counter also counts the swing foot's taps on the cylinder while it hangs low in "
-        "the lift (off ≥ `min_swing_time` = 50 ms, then touching), so the table's steps are not all "
-        "completed steps of the gait; the controller's own count (`trace()['steps']`) is 1 at the fall.",
-        "- What it took to get the half step, each measured on seed 0 (values in "
-        "`baselines/src/walk/policy.rs`): the geta sole point sits behind the ankle (the teeth straddle "
-        "the top ahead of it: `WalkParams::sole_angle` = −0.27 rad), without which the reference's θ2 "
-        "was 0.15 rad off the measured one and the cylinder rolled away; the F/T read zero before the "
-        "first physics step, so the start pose is held 0.3 s; the PD servos sag ~1 cm per 75 N, so the "
-        "IK's COM target gets a lateral PD correction, S's target rises 2 cm over the shift, the lift "
-        "target is 6 cm with a 3 cm trigger, and the swing plan waits for the machine's triggers; the "
-        "lateral ankle PID runs in single support only (in double support it rolled the feet onto "
-        "opposite edges and S kept ~40% of the weight).",
-        "- A scan of `StaticWalk(env, settings=...)` (com_kp/com_kd 3/0.3 and 4/0.4, shift_time 1 and "
-        "1.5 s, shift_ratio 0.8 and 0.9, unload_height 2 and 3 cm; seeds 0-2, 30 s) did no better: every "
-        "run fell within 2.4-8.1 s with at most the half step done, the cylinder rolling back 0.03-0.69 rad "
-        "over it.",
-        "- Open: the sagittal loop lets the cylinder drift ~0.1 rad during the half step (the geta "
-        "LQR's weight on θ0 is small), which a per-step roll of 0.1 ± 0.01 rad cannot afford; and the "
-        "lateral balance during the roll (state a), when the COM returns from the old support foot.",
+        "- **Not met:** no episode makes the 10 steps of 0.1 ± 0.01 rad. The half step completes, then "
+        "the robot falls in the first roll (state a), 2.7-4.2 s into the episode.",
+        "- **Steps are foot placements now** (branch `walk`): a landing counts once the foot has stayed "
+        "on the cylinder `min_stance_time` = 0.1 s and carries `min_stance_force` = 100 N, so the swing "
+        "foot's taps in the lift are no steps. The table's steps are the env's; its roll per step of the "
+        "half step is drift (the half step commands no roll).",
+        "- **Touchdown** (branch `walk`): the swing landed on the surface while the loaded support leg "
+        "sagged under its PD servos, so S was driven into the cylinder: on seed 0 (`unload_height=0.03`) "
+        "the left F/T read 448 N at the end of the touchdown (2.80 s) while the COM was still 5 cm over "
+        "the right foot, and the COM then ran out over P to y = -0.16 m. The swing now runs "
+        "`unload_height` higher, lands there and descends onto the cylinder over `shift_time` with the "
+        "COM's return (test "
+        "`a_landing_foot_descends_from_the_unload_height_instead_of_being_driven_into_the_cylinder`): in "
+        "the first roll the lateral COM now stays between -0.07 and -0.01 m. It did not change the "
+        "outcome: seeds 0-2 at `unload_height` 0.02 and 0.03 fall at 3.8-4.2 s in the first roll, or "
+        "(seed 0 at 0.02) stand 40 s in b with 45 N left on S, which never lifts.",
+        "- **Why the first roll falls** (seed 0, `unload_height=0.03`, `GETA_DEBUG=10`): S touches at its"
+        " landing height already (left F/T 273 N at 2.70 s: the support leg sags more than 3 cm), and in "
+        "the roll the newly landed foot (the new P) unloads again (200 N at 2.80 s, 152 N at 2.98 s, 0 N "
+        "from 3.08 to 3.48 s) while the COM stays over the old support foot. The cylinder rolls from "
+        "-0.063 rad at the roll's start to +0.074 rad at 3.38 s, when the reference's roll reaches α "
+        "(0.137 rad instead of 0.1), and keeps going (0.40 rad at 3.78 s) with the COM falling back (x = "
+        "-0.20 m) and the desired COP swinging between the tooth edges (-0.10 to +0.11 m); state a never "
+        "exits. Open: the roll moves the feet forward under the pelvis by position servos, which pushes "
+        "the free cylinder, and the sagittal loop (fed with P's state minus the reference's) does not "
+        "stop it.",
+        "- **Cylinder drift in the half step:** -0.04 to -0.09 rad by the lift on seeds 0-2. A sagittal "
+        "LQR with Q_θ0 = 10, 100 (with and without Q_θ̇0 = 10), 1000 or R = 3e-5 (a temporary knob, not "
+        "kept) drifted as much or fell in b: the drift is not the loop's weight on θ0.",
+        "- Torque control was not tried as the walk's base for lack of time.",
         "",
     ]
     REPORTS.mkdir(exist_ok=True)
