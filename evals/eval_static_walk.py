@@ -100,8 +100,9 @@ def main() -> None:
         f"({time.strftime('%H:%M UTC', time.gmtime())}, {time.time() - start:.0f} s wall). "
         f"`geta.baselines.StaticWalk` on `{ENV}` (defaults: geta feet, position control, "
         f"roll_per_step = {args.roll_per_step}). Steps and rolls are the env's (a foot off the "
-        "cylinder ≥ 50 ms that lands again completes a step; its roll is the cylinder's true angle "
-        "between landings). The goal: ≥ 10 steps of 0.1 ± 0.01 rad without falling.",
+        "cylinder ≥ 50 ms that lands and stays on it 0.1 s carrying ≥ 100 N completes a step; its roll "
+        "is the cylinder's true angle between landings). The goal: ≥ 10 steps of 0.1 ± 0.01 rad "
+        "without falling. A run that neither falls nor steps stood in state b (S never unloaded).",
         "",
         "| seed | time (s) | fell | steps | roll per step: mean | min | max |",
         "|---|---|---|---|---|---|---|",
