@@ -6,12 +6,19 @@
 //! GD_KW="mass_scale=1.1,sensor_noise=1", controller config GD_CFG="geta_torque_r=1e-3";
 //! GD_TRACE=seed (or -2 for all) prints a trace every 50 ms and per-second statistics of the roll
 //! rate (its std, and the rate from the centre's travel over 0.1 s); GD_VT=t prints the fastest
-//! joint every step after t.
+//! joint every step after t; GD_NOISE_ONLY="orientation,gyro,accel,angle,rate,force,moment"
+//! (with the env noise-free) adds `SensorNoise::typical()` times GD_NOISE_SCALE (default 1) on the
+//! listed channels only, the env's noise model applied to the float32 row, to find which channel
+//! the controller does not tolerate (GD_NOISE_PART=std or bias: only that part); GD_ORIENT_BIAS="x,y,z"
+//! adds a fixed orientation error (rad, pelvis frame).
 //!
 //!     cargo run --release -p baselines --example geta_torque_seeds
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::env::{ConfigValue, Env};
 use env_core::envs::CylinderBalance;
+use env_core::rng::Rng;
+use env_core::sensors::{Channel, NoiseSpec, SensorNoise};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 fn var(k: &str, d: &str) -> String {
     std::env::var(k).unwrap_or_else(|_| d.to_string())
@@ -47,6 +54,98 @@ fn config() -> FullBodyConfig {
         c.set(k, v.parse().unwrap()).unwrap();
     }
     c
+}
+
+/// The env's sensor noise on a subset of channels (GD_NOISE_ONLY), applied to an observation row.
+struct ChannelNoise {
+    rng: Rng,
+    orientation: Channel<3>,
+    gyro: Channel<3>,
+    accel: Channel<3>,
+    angle: Vec<Channel<1>>,
+    rate: Vec<Channel<1>>,
+    force: [Channel<3>; 2],
+    moment: [Channel<3>; 2],
+    /// A fixed orientation error (GD_ORIENT_BIAS="x,y,z" in rad, pelvis frame).
+    orientation_bias: Vector3<f64>,
+}
+
+impl ChannelNoise {
+    fn new(seed: u64, nj: usize) -> Option<Self> {
+        let only = var("GD_NOISE_ONLY", "");
+        let fixed = var("GD_ORIENT_BIAS", "0,0,0");
+        let b: Vec<f64> = fixed.split(',').map(|x| x.parse().unwrap()).collect();
+        let orientation_bias = Vector3::new(b[0], b[1], b[2]);
+        if only.is_empty() && orientation_bias == Vector3::zeros() {
+            return None;
+        }
+        let scale: f64 = var("GD_NOISE_SCALE", "1").parse().unwrap();
+        let t = SensorNoise::typical().scaled(scale);
+        let part = var("GD_NOISE_PART", "both");
+        let pick = |name: &str, spec: NoiseSpec| {
+            if only.split(',').any(|c| c == name) {
+                NoiseSpec {
+                    std: if part == "bias" { 0.0 } else { spec.std },
+                    bias: if part == "std" { 0.0 } else { spec.bias },
+                }
+            } else {
+                NoiseSpec::NONE
+            }
+        };
+        let mut n = ChannelNoise {
+            rng: Rng::new(seed ^ 0x5EED_0F5E),
+            orientation: Channel::new(pick("orientation", t.orientation)),
+            gyro: Channel::new(pick("gyro", t.angular_velocity)),
+            accel: Channel::new(pick("accel", t.specific_force)),
+            angle: vec![Channel::new(pick("angle", t.joint_angle)); nj],
+            rate: vec![Channel::new(pick("rate", t.joint_rate)); nj],
+            force: [Channel::new(pick("force", t.force)); 2],
+            moment: [Channel::new(pick("moment", t.moment)); 2],
+            orientation_bias,
+        };
+        let rng = &mut n.rng;
+        for c in [&mut n.orientation, &mut n.gyro, &mut n.accel]
+            .into_iter()
+            .chain(n.force.iter_mut())
+            .chain(n.moment.iter_mut())
+        {
+            c.reset(rng);
+        }
+        for c in n.angle.iter_mut().chain(n.rate.iter_mut()) {
+            c.reset(rng);
+        }
+        Some(n)
+    }
+
+    /// Corrupts one sensor row (the layout of `SensorReadings::write`).
+    fn apply(&mut self, row: &mut [f64]) {
+        let nj = self.angle.len();
+        let rng = &mut self.rng;
+        let mut d = [0.0; 3];
+        self.orientation.corrupt(&mut d, rng);
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(row[3], row[0], row[1], row[2]))
+            * UnitQuaternion::from_scaled_axis(Vector3::from(d) + self.orientation_bias);
+        row[..4].copy_from_slice(&[q.i, q.j, q.k, q.w]);
+        let mut three = |c: &Channel<3>, at: usize, rng: &mut Rng| {
+            let mut v = [row[at], row[at + 1], row[at + 2]];
+            c.corrupt(&mut v, rng);
+            row[at..at + 3].copy_from_slice(&v);
+        };
+        three(&self.gyro, 4, rng);
+        three(&self.accel, 7, rng);
+        let ft = 10 + 2 * nj;
+        for side in 0..2 {
+            three(&self.force[side], ft + 6 * side, rng);
+            three(&self.moment[side], ft + 6 * side + 3, rng);
+        }
+        for j in 0..nj {
+            for (c, at) in [(&self.angle[j], 10 + j), (&self.rate[j], 10 + nj + j)] {
+                let mut v = [row[at]];
+                c.corrupt(&mut v, rng);
+                row[at] = v[0];
+            }
+        }
+    }
 }
 
 struct Out {
@@ -96,12 +195,16 @@ fn run(seed: u64, secs: f64, trace: bool) -> Out {
         max_x: 0.0,
         lines: vec![],
     };
+    let mut channel_noise = ChannelNoise::new(seed, nj);
     let mut acc = [(0.0, 0usize); 4];
     let mut hist: Vec<(f64, f64, f64, f64)> = vec![];
     for step in 0..n {
         env.observe(&mut obs32);
         for (d, s) in obs.iter_mut().zip(&obs32) {
             *d = f64::from(*s);
+        }
+        if let Some(n) = channel_noise.as_mut() {
+            n.apply(&mut obs);
         }
         c.act(&obs, &[step == 0], &mut a).unwrap();
         let out = env.step(&a).unwrap();

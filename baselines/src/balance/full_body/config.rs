@@ -86,6 +86,19 @@ pub struct FullBodyConfig {
     /// Lateral: the print's form with our K_p.
     pub pid_sagittal: PidGains,
     pub pid_lateral: PidGains,
+    /// The sensor noise the estimator assumes, in units of the env's `sensor_noise` (the levels of
+    /// `env_core::sensors::SensorNoise::typical`): it sets the IMU fusion gain (`super::imu`) and
+    /// turns on the pitch-bias state (`super::pitch_bias`). 0 (the default) takes the orientation
+    /// as sampled: on noise-free sensors the bias state cost pushes (geta 40 N x 100 ms, seeds
+    /// 0-19, 20 s: 15/20 with it at 1, 20/20 without), so set it to the env's `sensor_noise`.
+    pub sensor_noise: f64,
+    /// Correlation time T (s) of the pitch bias in its observer (`super::pitch_bias`): the bias
+    /// is a random walk of intensity 2σ_b²/T, σ_b the assumed orientation bias spread.
+    pub pitch_bias_time: f64,
+    /// Spread (rad) of the soles' true inclination at an episode's first step, the prior that
+    /// starts the pitch-bias estimate: 0.0023 rad over seeds 0-9 of CylinderBalance-v0 (geta and
+    /// flat, noise-free sensors, the env's `reset_noise_scale`).
+    pub start_pitch_std: f64,
 }
 
 impl Default for FullBodyConfig {
@@ -127,13 +140,16 @@ impl Default for FullBodyConfig {
                 kd: 0.0,
                 r: 1.0,
             },
+            sensor_noise: 0.0,
+            pitch_bias_time: 1.0,
+            start_pitch_std: 0.0025,
         }
     }
 }
 
 impl FullBodyConfig {
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 33] = [
+    pub const FIELDS: [&'static str; 36] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -167,6 +183,9 @@ impl FullBodyConfig {
         "pid_lateral_ki",
         "pid_lateral_kd",
         "pid_lateral_r",
+        "sensor_noise",
+        "pitch_bias_time",
+        "start_pitch_std",
     ];
 
     /// Sets one field by name (the PID gains as `pid_<plane>_<gain>`, W_P as `w_cop_<plane>`);
@@ -206,6 +225,9 @@ impl FullBodyConfig {
             "pid_lateral_ki" => &mut self.pid_lateral.ki,
             "pid_lateral_kd" => &mut self.pid_lateral.kd,
             "pid_lateral_r" => &mut self.pid_lateral.r,
+            "sensor_noise" => &mut self.sensor_noise,
+            "pitch_bias_time" => &mut self.pitch_bias_time,
+            "start_pitch_std" => &mut self.start_pitch_std,
             _ => {
                 return Err(ControlError::InvalidValue {
                     name: "config",
@@ -253,6 +275,8 @@ impl FullBodyConfig {
             ("pid_lateral.kp", self.pid_lateral.kp),
             ("pid_lateral.ki", self.pid_lateral.ki),
             ("pid_lateral.kd", self.pid_lateral.kd),
+            ("sensor_noise", self.sensor_noise),
+            ("start_pitch_std", self.start_pitch_std),
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
@@ -269,6 +293,7 @@ impl FullBodyConfig {
             ("flat_r", self.flat_r),
             ("flat_r_o", self.flat_r_o),
             ("geta_torque_r", self.geta_torque_r),
+            ("pitch_bias_time", self.pitch_bias_time),
             ("pid_sagittal.r", self.pid_sagittal.r),
             ("pid_lateral.r", self.pid_lateral.r),
         ] {

@@ -158,10 +158,12 @@ impl FullBodyBalance {
         ];
         let weights = config.mapping_weights(nj, &ankles, &geometry.effort);
         let mapping = TorqueMapping::new(&geometry.robot, cylinder, config.gravity, weights)?;
+        let mut estimate = StateEstimate::new(&geometry);
+        estimate.assume_sensor_noise(&config, &models)?;
         let state = EnvState {
             sagittal: sagittal.clone(),
             frontal,
-            estimate: StateEstimate::new(&geometry),
+            estimate,
             obs: Observation::default(),
             q_ref: vec![0.0; nj],
             base_ref: Rotation3::identity(),
@@ -276,6 +278,7 @@ impl FullBodyBalance {
         let st = &mut self.envs[i];
         st.obs.parse(row)?;
         let est = &mut st.estimate;
+        est.fuse_imu(geometry, &mut self.data, &mut st.obs, start);
         est.measure(
             geometry,
             &self.cylinder,
@@ -304,6 +307,7 @@ impl FullBodyBalance {
         }
         let mut u = [0.0; 2];
         st.sagittal.act(&self.y_sagittal, &mut u)?;
+        est.track_pitch_bias(&mut self.y_sagittal, &u, start);
         st.frontal.set_cop_reference(mid_y)?;
         st.frontal.act(&frontal_y, &mut u[..1])?;
         est.estimate_velocity(geometry, &self.cylinder, &mut self.data, &st.obs);

@@ -1,7 +1,8 @@
 //! The robot's floating-base state and the cylinder's state, from one observation.
 //!
 //! # From the sensors only (`observe="sensors"`)
-//! The IMU gives the pelvis orientation and angular velocity, the encoders the joints, so forward
+//! The IMU gives the pelvis orientation (fused with the integrated gyro against its noise, see
+//! [`super::imu`]) and angular velocity, the encoders the joints, so forward
 //! kinematics on our model gives every link relative to the pelvis. What the sensors cannot see —
 //! the pelvis position and linear velocity and the cylinder state — follows from these assumptions:
 //! * the feet rest on the cylinder and do not slip on it; the cylinder rolls on the floor (z = 0)
@@ -23,16 +24,24 @@
 //! axis along y) replace the estimates above. The simplified models' configuration is still measured
 //! from the sensors, as the balance loops would be on the robot.
 
+use super::config::FullBodyConfig;
 use super::cop::{
     measure_configuration, measure_cop, CopPlane, FootWrench, SimplifiedConfiguration,
 };
+use super::geometry::SimplifiedModels;
 use super::geometry::{CylinderParams, HumanoidGeometry};
+use super::imu::{fusion_gain, ImuFusion};
 use super::observation::Observation;
+use super::pitch_bias::PitchBiasObserver;
+use crate::balance::DEFAULT_R_O;
+use crate::control::ControlError;
 use env_core::dynamics::{forward_kinematics, jacobian, Data};
 use env_core::model::humanoid::Feet;
 use env_core::model::spatial::Se3;
 use env_core::model::{BASE_NQ, BASE_NV};
-use nalgebra::{DMatrix, Vector3};
+use env_core::sensors::SensorNoise;
+use env_core::sim::models::{GetaFoot, PlanarModel};
+use nalgebra::{DMatrix, Quaternion, UnitQuaternion, Vector3};
 
 /// The cylinder's planar state: centre (x, z), roll θ about +y, and their rates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -76,9 +85,16 @@ pub struct StateEstimate {
     pub jacobians: [DMatrix<f64>; 2],
     /// Contact points used for the velocity estimate.
     contacts: [Vector3<f64>; 2],
+    imu: ImuFusion,
+    pitch_bias: Option<PitchBiasObserver>,
+    /// The pitch bias subtracted this step, and the prior gain on the start inclination.
+    bias: f64,
+    start_gain: f64,
 }
 
 impl StateEstimate {
+    /// The estimator of `geometry`, taking the IMU orientation as measured until
+    /// [`Self::assume_sensor_noise`].
     pub fn new(geometry: &HumanoidGeometry) -> Self {
         let r = &geometry.robot;
         StateEstimate {
@@ -99,7 +115,114 @@ impl StateEstimate {
             config: SimplifiedConfiguration::default(),
             jacobians: [DMatrix::zeros(6, r.nv), DMatrix::zeros(6, r.nv)],
             contacts: [Vector3::zeros(); 2],
+            imu: ImuFusion::new(1.0, 0.0),
+            pitch_bias: None,
+            bias: 0.0,
+            start_gain: 0.0,
         }
+    }
+
+    /// Estimates for the sensor noise of `config` (levels of the env's `sensor_noise`): fuses the
+    /// IMU (see [`super::imu`]) and, for a noise with an orientation bias, estimates the pitch bias
+    /// with the sagittal loop's model of `models` (see [`super::pitch_bias`]).
+    pub fn assume_sensor_noise(
+        &mut self,
+        config: &FullBodyConfig,
+        models: &SimplifiedModels,
+    ) -> Result<(), ControlError> {
+        let noise = SensorNoise::typical().scaled(config.sensor_noise);
+        let gain = fusion_gain(noise.orientation.std, noise.angular_velocity.std, config.dt);
+        self.imu = ImuFusion::new(gain, config.dt);
+        let s_b = noise.orientation.bias;
+        if s_b == 0.0 {
+            self.pitch_bias = None;
+            self.start_gain = 0.0;
+            return Ok(());
+        }
+        let (a, b) = GetaFoot::new(models.sagittal, models.sagittal_hinge()).state_space();
+        let k = a.nrows() / 2;
+        // The sagittal loop's own observer weights (see `FullBodyBalance::for_env`).
+        let mut q_o = DMatrix::zeros(2 * k, 2 * k);
+        q_o.view_mut((k, k), (k, k)).fill_with_identity();
+        let r_o = if models.geta.is_none() {
+            config.flat_r_o
+        } else {
+            DEFAULT_R_O
+        };
+        let q_bias = 2.0 * s_b * s_b / config.pitch_bias_time;
+        self.pitch_bias = Some(PitchBiasObserver::new(
+            &a,
+            &b,
+            &q_o,
+            &(DMatrix::identity(k, k) * r_o),
+            q_bias,
+            config.dt,
+        )?);
+        // The episode starts with the soles level up to the reset's spread: the first sample's
+        // inclination is b + that spread, so the prior mean of b given it is this gain times it.
+        let s_0 = config.start_pitch_std;
+        self.start_gain = s_b * s_b / (s_b * s_b + s_0 * s_0);
+        Ok(())
+    }
+
+    /// The pitch bias subtracted from the pelvis orientation this step (rad).
+    pub fn pitch_bias(&self) -> f64 {
+        self.bias
+    }
+
+    /// Replaces the observation's pelvis orientation by the fused one, less the estimated pitch
+    /// bias, before [`Self::measure`]. `start` (an episode's first step) restarts the fusion at the
+    /// measured orientation and takes the prior bias from the soles' measured inclination.
+    pub fn fuse_imu(
+        &mut self,
+        geometry: &HumanoidGeometry,
+        data: &mut Data,
+        obs: &mut Observation,
+        start: bool,
+    ) {
+        if self.pitch_bias.is_none() && self.start_gain == 0.0 && self.imu.is_identity() {
+            return;
+        }
+        let o = obs.pelvis_quat;
+        let measured = UnitQuaternion::from_quaternion(Quaternion::new(o[3], o[0], o[1], o[2]));
+        let fused = if start {
+            self.imu.reset(measured);
+            self.q[..3].fill(0.0);
+            self.q[3..7].copy_from_slice(&o);
+            self.q[BASE_NQ..].copy_from_slice(&obs.q);
+            forward_kinematics(&geometry.robot, data, &self.q);
+            let mut alpha = 0.0;
+            for side in 0..2 {
+                let link = &geometry.robot.links[geometry.foot_links[side]];
+                let x =
+                    data.world_from_body[link.body].rotation * link.placement.rotation.column(0);
+                alpha += 0.5 * (-x[2]).atan2(x[0]);
+            }
+            self.bias = self.start_gain * alpha;
+            measured
+        } else {
+            if let Some(p) = &self.pitch_bias {
+                self.bias = p.bias();
+            }
+            self.imu.update(measured, &obs.gyro)
+        };
+        let corrected =
+            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, -self.bias, 0.0)) * fused;
+        obs.pelvis_quat = [corrected.i, corrected.j, corrected.k, corrected.w];
+    }
+
+    /// Advances the pitch-bias observer with the sagittal loop's measurement `y` (corrected by
+    /// this step's bias) and its applied input `u`; `start` restarts it at `y` and the prior bias.
+    pub fn track_pitch_bias(&mut self, y: &mut [f64], u: &[f64], start: bool) {
+        let Some(p) = self.pitch_bias.as_mut() else {
+            return;
+        };
+        y[0] += self.bias;
+        if start {
+            p.reset(y, self.bias);
+        }
+        p.update(y, u);
+        y[0] -= self.bias;
     }
 
     /// Positions: pelvis pose, feet, COP, COM, the simplified configuration and the cylinder.

@@ -14,8 +14,10 @@ mod cop;
 mod dense;
 mod estimate;
 mod geometry;
+mod imu;
 mod mapping;
 mod observation;
+mod pitch_bias;
 mod position;
 
 pub use config::FullBodyConfig;

@@ -1,0 +1,65 @@
+//! `FullBodyBalance` on `geta/CylinderBalance-v0` with the env's default sensor noise
+//! (`sensor_noise=1`): the estimator's IMU fusion and pitch-bias state must hold a seed that fell
+//! without them (evals/reports/full_body_push.md, branch `noise`).
+
+use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
+use env_core::env::{ConfigValue, Env};
+use env_core::envs::CylinderBalance;
+use env_core::model::humanoid::Feet;
+
+/// Seconds the geta torque loop stays up on the noisy env (seed `seed`, no push), up to `seconds`.
+fn survival(seed: u64, seconds: f64, config: FullBodyConfig) -> f64 {
+    let kwargs: Vec<(String, ConfigValue)> = vec![
+        ("feet".into(), ConfigValue::Str("geta".into())),
+        ("push_force".into(), ConfigValue::Float(0.0)),
+        ("sensor_noise".into(), ConfigValue::Float(1.0)),
+    ];
+    let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
+    let mut c = FullBodyBalance::for_env(
+        Feet::Geta,
+        0.254,
+        157.0,
+        Control::Torque,
+        ObserveMode::Sensors,
+        1,
+        config,
+    )
+    .unwrap();
+    env.reset(Some(seed)).unwrap();
+    let (od, nj, dt) = (env.spec().obs_dim(), env.spec().action_dim, env.spec().dt);
+    let (mut obs32, mut obs, mut a) = (vec![0f32; od], vec![0.0; od], vec![0.0; nj]);
+    let n = (seconds / dt).round() as usize;
+    for step in 0..n {
+        env.observe(&mut obs32);
+        for (d, s) in obs.iter_mut().zip(&obs32) {
+            *d = f64::from(*s);
+        }
+        c.act(&obs, &[step == 0], &mut a).unwrap();
+        let out = env.step(&a).unwrap();
+        if out.terminated || out.truncated {
+            return (step + 1) as f64 * dt;
+        }
+    }
+    seconds
+}
+
+/// Seed 6: with the orientation taken as sampled (`sensor_noise = 0` in the controller's config,
+/// the default) the robot fell at 2.90 s (diverged, the cylinder rolled 0.17 m by the IMU's pitch
+/// bias); with the fusion alone at 2.93 s; with the bias state it held 20 s (max tilt 0.038 rad).
+#[test]
+fn default_sensor_noise_is_tolerated_where_the_raw_orientation_fell() {
+    let config = FullBodyConfig {
+        sensor_noise: 1.0,
+        ..FullBodyConfig::default()
+    };
+    let t = survival(6, 3.5, config);
+    assert_eq!(t, 3.5, "fell at {t} s");
+}
+
+/// The same seed with the estimator assuming noise-free sensors, so the test above can fail.
+#[test]
+#[ignore = "6 s of simulation; shows the fall the estimator removes"]
+fn the_raw_orientation_falls_on_the_same_seed() {
+    let t = survival(6, 3.5, FullBodyConfig::default());
+    assert!(t < 3.2, "held {t} s");
+}
