@@ -43,6 +43,15 @@ impl SensorNoise {
     /// Per-sample std / per-episode bias spread: orientation 0.002 / 0.005 rad, gyro 0.01 / 0.002
     /// rad/s, accelerometer 0.05 / 0.05 m/s², encoder angle 1e-4 / 1e-3 rad, encoder rate 0.01 / 0
     /// rad/s, F/T force 1 / 2 N, F/T moment 0.05 / 0.1 N m.
+    ///
+    /// Datasheet-class levels, on the conservative side of each: MEMS AHRS units quote a static
+    /// pitch/roll accuracy of 0.2-0.5° (0.0035-0.009 rad; the bias here is 0.29°); MEMS gyros a
+    /// noise density of ~0.005-0.015 °/s/√Hz, 0.001-0.004 rad/s over a 250 Hz band (0.01 here);
+    /// accelerometers ~100-200 µg/√Hz, 0.02-0.03 m/s² over 250 Hz; 17-bit absolute joint
+    /// encoders resolve 4.8e-5 rad (1e-4 here, with a 0.06° calibration offset); six-axis F/T
+    /// sensors of ankle size resolve ~0.1-0.25 N and a few mN m (1 N and 0.05 N m here, with
+    /// offsets of a few N that drift between tares). The orientation bias is the level that
+    /// matters for the full-body balance loop (evals/reports/full_body_push.md, branch `noise`).
     pub fn typical() -> SensorNoise {
         let n = |std, bias| NoiseSpec { std, bias };
         SensorNoise {
