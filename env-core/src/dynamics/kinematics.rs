@@ -230,6 +230,17 @@ pub fn jdot_qdot(
     point: &Vector3<f64>,
 ) -> Vector6<f64> {
     forward_kinematics_velocity(robot, data, q, v);
+    point_jdot_qdot(robot, data, link, point)
+}
+
+/// [`jdot_qdot`] from the state of the last [`forward_kinematics_velocity`], so several points
+/// share one pass over the tree.
+pub fn point_jdot_qdot(
+    robot: &Robot,
+    data: &Data,
+    link: usize,
+    point: &Vector3<f64>,
+) -> Vector6<f64> {
     let l = &robot.links[link];
     let r = l.placement.act_point(point);
     let (vb, ab) = (data.v[l.body], data.a[l.body]);

@@ -429,4 +429,9 @@ impl FullBodyBalance {
     pub fn mapping(&self) -> &TorqueMapping {
         &self.mapping
     }
+
+    /// The targets q̂̈ (robot and cylinder) and r̂̈ (contacts) of the last torque mapping solve.
+    pub fn mapping_targets(&self) -> (&[f64], &[f64]) {
+        (&self.qdd_des, &self.rdd_des)
+    }
 }

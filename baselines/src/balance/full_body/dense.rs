@@ -1,96 +1,109 @@
-//! Dense kernels of the torque mapping on preallocated column-major matrices, written so every
-//! inner loop runs down a contiguous column: Cholesky factorization and solves, and the products
-//! AᵀB and AᵀA. (nalgebra's `Cholesky::solve_mut` and `gemm_tr` took 80 µs and 27 µs for the
-//! mapping's 31 × 39 solve and 39 × 39 product; these take a fraction of that.)
+//! Dense kernels of the torque mapping on preallocated column-major matrices. Every inner loop is
+//! an axpy down a contiguous column or a dot product with four independent partial sums, so the
+//! compiler vectorizes it and no loop waits on a single running sum's add latency. (nalgebra's
+//! `Cholesky::solve_mut` and `gemm_tr` took 80 µs and 27 µs for the mapping's 31 × 39 solve and
+//! 39 × 39 product; sequential dot products took 105 µs for the whole control step.)
 
 use nalgebra::DMatrix;
 
-/// Overwrites the lower triangle of `a` (n × n, symmetric) with L, a = L Lᵀ (left-looking, column
-/// oriented). False if `a` is not numerically positive definite.
-pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
+/// Factors the symmetric `a + shift·I` (n × n; only its lower triangle is read) as L Lᵀ into `l`:
+/// L in the lower triangle and Lᵀ in the upper one, so both triangular solves of [`cholesky_solve`]
+/// run down columns. Left-looking, column oriented. False if the matrix is not numerically positive
+/// definite. `a` is left as it was, so a failed factorization can be retried with a larger shift.
+pub(crate) fn cholesky(a: &DMatrix<f64>, shift: f64, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
-    let s = a.as_mut_slice();
+    let sa = a.as_slice();
+    let s = l.as_mut_slice();
     for j in 0..n {
+        let (done, rest) = s.split_at_mut(j * n);
+        let col = &mut rest[j..n];
+        col.copy_from_slice(&sa[j * n + j..(j + 1) * n]);
+        col[0] += shift;
         for k in 0..j {
-            let ljk = s[k * n + j];
+            let ljk = done[k * n + j];
             if ljk != 0.0 {
-                for i in j..n {
-                    s[j * n + i] -= ljk * s[k * n + i];
-                }
+                axpy(-ljk, &done[k * n + j..(k + 1) * n], col);
             }
         }
-        let d = s[j * n + j];
+        let d = col[0];
         if d <= 0.0 || !d.is_finite() {
             return false;
         }
         let inv = 1.0 / d.sqrt();
-        for i in j..n {
-            s[j * n + i] *= inv;
+        for x in col.iter_mut() {
+            *x *= inv;
+        }
+        // Row j of Lᵀ: L[i, j] into (j, i) of the later columns i.
+        for i in j + 1..n {
+            rest[(i - j) * n + j] = rest[i];
         }
     }
     true
 }
 
-/// Solves L Lᵀ x = b in place (`b` one column of length n).
-pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
+/// y += alpha·x.
+#[inline]
+fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// Solves L Lᵀ x = b in place, `l` from [`cholesky`], `b` one column of length n whose entries
+/// before `first` are zero (a unit vector's forward sweep starts at its one).
+pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64], first: usize) {
     let n = l.nrows();
     let s = l.as_slice();
-    for j in 0..n {
+    // L z = b: z_j, then remove it from the rows below, down column j of L.
+    for j in first..n {
         let col = &s[j * n..(j + 1) * n];
-        b[j] /= col[j];
-        let x = b[j];
+        let x = b[j] / col[j];
+        b[j] = x;
         if x != 0.0 {
-            for i in j + 1..n {
-                b[i] -= x * col[i];
-            }
+            axpy(-x, &col[j + 1..], &mut b[j + 1..]);
         }
     }
+    // Lᵀ x = z: x_j, then remove it from the rows above, down column j of Lᵀ (the upper triangle).
     for j in (0..n).rev() {
         let col = &s[j * n..(j + 1) * n];
-        let mut t = b[j];
-        for i in j + 1..n {
-            t -= col[i] * b[i];
-        }
-        b[j] = t / col[j];
-    }
-}
-
-/// Solves L Lᵀ X = B in place for every column of `b`.
-pub(crate) fn cholesky_solve_columns(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
-    let n = b.nrows();
-    for col in b.as_mut_slice().chunks_exact_mut(n) {
-        cholesky_solve(l, col);
-    }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// out = AᵀB (A: k × m, B: k × n, out: m × n).
-pub(crate) fn tr_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let k = a.nrows();
-    let m = a.ncols();
-    let (sa, sb) = (a.as_slice(), b.as_slice());
-    let so = out.as_mut_slice();
-    for (j, bj) in sb.chunks_exact(k).enumerate() {
-        for i in 0..m {
-            so[j * m + i] = dot(&sa[i * k..(i + 1) * k], bj);
+        let x = b[j] / col[j];
+        b[j] = x;
+        if x != 0.0 {
+            let (above, _) = b.split_at_mut(j);
+            axpy(-x, &col[..j], above);
         }
     }
 }
 
-/// out = AᵀA (A: k × m, out: m × m, both triangles).
-pub(crate) fn gram(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+/// Σ aᵢbᵢ with four partial sums.
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
+/// The lower triangle of AᵀA (A: k × m, out: m × m; the upper triangle is not written).
+pub(crate) fn gram_lower(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let k = a.nrows();
     let m = a.ncols();
     let sa = a.as_slice();
+    let so = out.as_mut_slice();
     for j in 0..m {
         let aj = &sa[j * k..(j + 1) * k];
         for i in j..m {
-            let x = dot(&sa[i * k..(i + 1) * k], aj);
-            out[(i, j)] = x;
-            out[(j, i)] = x;
+            so[j * m + i] = dot(&sa[i * k..(i + 1) * k], aj);
         }
     }
 }

@@ -25,13 +25,22 @@
 //! H = ΦᵀW_qΦ + ΨᵀW_cΨ + ΠᵀW_PΠ + blkdiag(W_τ, W_f), g = ΦᵀW_q(φ0 − q̂̈) + ΨᵀW_c(ψ0 − r̂̈), and
 //! y* = −H⁻¹g by Cholesky on the preallocated workspace ([`super::dense`]). H is assembled as AᵀA + W_m
 //! from the √W-scaled rows A = [Φ; Ψ; Π], the stacked least squares of the same cost. There are no friction constraints (spec §5).
+//!
+//! # Structure used
+//! M_r is factored once per solve and reused for every column of Φ_r and for φ0; τ_j's column of
+//! [N̄ᵀ, J̄ᵀ] is the unit vector e_{6+j}, so its forward sweep starts at row 6 + j, and f2's is zero in
+//! the robot rows. A foot's Jacobian is zero outside its chain to the root (12 of 31 columns), so
+//! Ψ = J_rel Φ sums over the chain only. Zero-weight rows (the base's linear acceleration by default)
+//! are left out of A, and only H's lower triangle is formed.
 
 use super::cop::CopPlane;
 use super::dense;
 use super::estimate::CylinderState;
 use super::geometry::CylinderParams;
 use crate::control::ControlError;
-use env_core::dynamics::{crba, jacobian, jdot_qdot, nonlinear_effects, Data};
+use env_core::dynamics::{
+    crba, forward_kinematics_velocity, jacobian, nonlinear_effects, point_jdot_qdot, Data,
+};
 use env_core::model::{Robot, BASE_NV};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -82,22 +91,30 @@ pub struct TorqueMapping {
     weights: MappingWeights,
     cylinder: CylinderParams,
     gravity: f64,
-    mass: DMatrix<f64>,
+    /// The Cholesky factor of M_r (L below the diagonal, Lᵀ above, see [`dense::cholesky`]).
+    mass_l: DMatrix<f64>,
     bias: DVector<f64>,
-    phi_r: DMatrix<f64>,
+    /// Φ (nvb × ny), solved in place from [N̄ᵀ, J̄ᵀ].
     phi: DMatrix<f64>,
     phi0: DVector<f64>,
-    /// J_relᵀ (nvb × 14), stored transposed so Ψ = J_rel Φ is a product of contiguous columns.
+    /// J_relᵀ (nvb × 14), stored transposed so each row of J_rel is a contiguous column.
     j_rel_t: DMatrix<f64>,
+    /// The coordinates each foot's rows of J_rel can depend on: the foot's chain to the root, then
+    /// the cylinder's. All others are structurally zero, so Ψ = J_rel Φ skips them.
+    support: [Vec<usize>; 2],
     drift: DVector<f64>,
     psi: DMatrix<f64>,
     psi0: DVector<f64>,
     pi: DMatrix<f64>,
-    /// √W-scaled rows [Φ; Ψ; Π] and right-hand side of the stacked least squares.
+    /// The rows of [Φ; Ψ; Π] with a non-zero weight, √W-scaled, padded with zero rows to a multiple
+    /// of 4 (the dot kernel's width), and the right-hand side of the stacked least squares.
+    kept_rows: Vec<usize>,
     stacked: DMatrix<f64>,
     rhs: DVector<f64>,
     sqrt_w: Vec<f64>,
+    /// H's lower triangle, and its Cholesky factor.
     h: DMatrix<f64>,
+    h_l: DMatrix<f64>,
     g: DVector<f64>,
     y: DVector<f64>,
     qdd: DVector<f64>,
@@ -146,33 +163,39 @@ impl TorqueMapping {
                 reason: format!("weights must be finite and >= 0, got {:?}", weights.w_cop),
             });
         }
-        let sqrt_w = weights
+        // A zero-weight row adds nothing to H or g.
+        let (kept_rows, sqrt_w): (Vec<usize>, Vec<f64>) = weights
             .w_q
             .iter()
             .chain(&weights.w_c)
             .chain(&weights.w_cop)
-            .map(|w| w.sqrt())
-            .collect();
+            .enumerate()
+            .filter(|(_, w)| **w > 0.0)
+            .map(|(i, w)| (i, w.sqrt()))
+            .unzip();
+        let rows = kept_rows.len().div_ceil(4) * 4;
         Ok(TorqueMapping {
             nv,
             nj,
             weights,
             cylinder,
             gravity,
-            mass: DMatrix::zeros(nv, nv),
+            mass_l: DMatrix::zeros(nv, nv),
             bias: DVector::zeros(nv),
-            phi_r: DMatrix::zeros(nv, ny),
             phi: DMatrix::zeros(nvb, ny),
             phi0: DVector::zeros(nvb),
             j_rel_t: DMatrix::zeros(nvb, CONTACT_ROWS),
+            support: [Vec::with_capacity(nvb), Vec::with_capacity(nvb)],
             drift: DVector::zeros(CONTACT_ROWS),
             psi: DMatrix::zeros(CONTACT_ROWS, ny),
             psi0: DVector::zeros(CONTACT_ROWS),
             pi: DMatrix::zeros(2, ny),
-            stacked: DMatrix::zeros(nvb + CONTACT_ROWS + 2, ny),
-            rhs: DVector::zeros(nvb + CONTACT_ROWS + 2),
+            kept_rows,
+            stacked: DMatrix::zeros(rows, ny),
+            rhs: DVector::zeros(rows),
             sqrt_w,
             h: DMatrix::zeros(ny, ny),
+            h_l: DMatrix::zeros(ny, ny),
             g: DVector::zeros(ny),
             y: DVector::zeros(ny),
             qdd: DVector::zeros(nvb),
@@ -204,27 +227,45 @@ impl TorqueMapping {
         }
         let cyl = input.cylinder;
         let r0 = self.cylinder.radius;
+        let ny = self.y.len();
 
-        // M_r, c_r, and the contact Jacobians.
-        self.mass.copy_from(crba(robot, data, input.q));
+        // M_r = L Lᵀ, c_r.
+        if !dense::cholesky(crba(robot, data, input.q), 0.0, &mut self.mass_l) {
+            return Err(ControlError::InvalidValue {
+                name: "q",
+                reason: "the robot's mass matrix is not positive definite at this configuration"
+                    .into(),
+            });
+        }
         self.bias
             .copy_from(nonlinear_effects(robot, data, input.q, input.v));
-        self.phi_r.fill(0.0);
-        self.j_rel_t.fill(0.0);
-        self.drift.fill(0.0);
+
+        // [N̄ᵀ, J̄ᵀ] in Φ's place, the contact Jacobians in J_relᵀ.
         self.phi.fill(0.0);
+        self.j_rel_t.fill(0.0);
         for j in 0..nj {
-            self.phi_r[(BASE_NV + j, j)] = 1.0;
+            self.phi[(BASE_NV + j, j)] = 1.0;
         }
         let mut ankles = [Vector3::zeros(); 2];
         for side in 0..2 {
             let link = input.foot_links[side];
+            let body = robot.links[link].body;
+            let support = &mut self.support[side];
+            support.clear();
+            let mut b = body;
+            while let Some(p) = robot.bodies[b].parent {
+                support.push(BASE_NV + b - 1);
+                b = p;
+            }
+            support.extend((0..BASE_NV).rev());
+            support.reverse();
+            support.extend(nv..nvb);
             let jac = jacobian(robot, data, input.q, link, &Vector3::zeros());
             let col = nj + 6 * side;
-            for r in 0..6 {
-                for c in 0..nv {
+            for &c in &support[..support.len() - CYLINDER_NV] {
+                for r in 0..6 {
                     let x = jac[(r, c)];
-                    self.phi_r[(c, col + r)] = x;
+                    self.phi[(c, col + r)] = x;
                     self.j_rel_t[(c, 6 * side + r)] = x;
                 }
             }
@@ -232,15 +273,7 @@ impl TorqueMapping {
             ankles[side] = data.world_from_body[l.body]
                 .compose(&l.placement)
                 .translation;
-            let jd = jdot_qdot(robot, data, input.q, input.v, link, &Vector3::zeros());
             let rel = ankles[side] - cyl.centre;
-            let w2 = cyl.omega * cyl.omega;
-            for r in 0..6 {
-                self.drift[6 * side + r] = jd[r];
-            }
-            // Minus the cylinder's material-point acceleration: centripetal −θ̇² r (x–z).
-            self.drift[6 * side] += w2 * rel.x;
-            self.drift[6 * side + 2] += w2 * rel.z;
             // −J_c(p) rows: cylinder point velocity [ẋ + θ̇ r_z, 0, ż − θ̇ r_x], angular [0, θ̇, 0].
             let (cx, cz, ct) = (nv, nv + 1, nv + 2);
             let row = 6 * side;
@@ -258,6 +291,19 @@ impl TorqueMapping {
             self.phi[(nv + 2, col + 2)] = rel.x / i0;
             self.phi[(nv + 2, col + 4)] = -1.0 / i0;
         }
+        // Drift J̇q̇ of both feet from one velocity pass, minus the cylinder's material-point
+        // acceleration under each ankle: centripetal −θ̇² r (x–z).
+        forward_kinematics_velocity(robot, data, input.q, input.v);
+        let w2 = cyl.omega * cyl.omega;
+        for side in 0..2 {
+            let jd = point_jdot_qdot(robot, data, input.foot_links[side], &Vector3::zeros());
+            let rel = ankles[side] - cyl.centre;
+            for r in 0..6 {
+                self.drift[6 * side + r] = jd[r];
+            }
+            self.drift[6 * side] += w2 * rel.x;
+            self.drift[6 * side + 2] += w2 * rel.z;
+        }
         // Floor contact: velocity [ẋ − r0 θ̇, ż]; its force enters as J_fᵀ f2.
         {
             let (m0, i0) = (self.cylinder.mass, self.cylinder.inertia);
@@ -270,19 +316,19 @@ impl TorqueMapping {
             self.phi[(nv + 1, f2 + 1)] = 1.0 / m0;
         }
 
-        // Φ_r = M_r⁻¹ [Nᵀ, J_lᵀ, J_rᵀ, 0], φ0 = −M̄⁻¹ c̄.
-        if !dense::cholesky_in_place(&mut self.mass) {
-            return Err(ControlError::InvalidValue {
-                name: "q",
-                reason: "the robot's mass matrix is not positive definite at this configuration"
-                    .into(),
-            });
+        // Φ_r = M_r⁻¹ [Nᵀ, J_lᵀ, J_rᵀ, 0] column by column (τ_j's column is the unit vector
+        // e_{6+j}, f2's is zero), φ0 = −M̄⁻¹ c̄.
+        for (c, col) in self
+            .phi
+            .as_mut_slice()
+            .chunks_exact_mut(nvb)
+            .take(nj + 12)
+            .enumerate()
+        {
+            let first = if c < nj { BASE_NV + c } else { 0 };
+            dense::cholesky_solve(&self.mass_l, &mut col[..nv], first);
         }
-        dense::cholesky_solve_columns(&self.mass, &mut self.phi_r);
-        dense::cholesky_solve(&self.mass, self.bias.as_mut_slice());
-        self.phi
-            .view_mut((0, 0), (nv, self.phi_r.ncols()))
-            .copy_from(&self.phi_r);
+        dense::cholesky_solve(&self.mass_l, self.bias.as_mut_slice(), 0);
         for i in 0..nv {
             self.phi0[i] = -self.bias[i];
         }
@@ -295,10 +341,33 @@ impl TorqueMapping {
         };
         self.phi0[nv + 2] = 0.0;
 
-        // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift.
-        dense::tr_mul(&self.j_rel_t, &self.phi, &mut self.psi);
-        self.psi0.copy_from(&self.drift);
-        self.psi0.gemv_tr(1.0, &self.j_rel_t, &self.phi0, 1.0);
+        // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift, over each row's support.
+        {
+            let jrt = self.j_rel_t.as_slice();
+            let floor = &self.support[0][self.support[0].len() - CYLINDER_NV..];
+            let row_support = |r: usize| -> &[usize] {
+                if r < 12 {
+                    &self.support[r / 6]
+                } else {
+                    floor
+                }
+            };
+            let apply = |r: usize, x: &[f64]| -> f64 {
+                let jr = &jrt[r * nvb..(r + 1) * nvb];
+                row_support(r).iter().map(|&k| jr[k] * x[k]).sum()
+            };
+            let phi = self.phi.as_slice();
+            let psi = self.psi.as_mut_slice();
+            for (c, out) in psi.chunks_exact_mut(CONTACT_ROWS).enumerate() {
+                let x = &phi[c * nvb..(c + 1) * nvb];
+                for (r, o) in out.iter_mut().enumerate() {
+                    *o = apply(r, x);
+                }
+            }
+            for r in 0..CONTACT_ROWS {
+                self.psi0[r] = apply(r, self.phi0.as_slice()) + self.drift[r];
+            }
+        }
 
         // Π: Eᵀ[(pᵢ − p_d)×] on forces, Eᵀ on moments.
         self.pi.fill(0.0);
@@ -316,63 +385,56 @@ impl TorqueMapping {
         }
 
         // H = AᵀA + W_m and g = −Aᵀb for the stacked least squares ‖Ay − b‖² of Z_q, Z_c, Z_COP.
-        let w = &self.weights;
         let rows = self.stacked.nrows();
-        let ny = self.y.len();
         {
             let a = self.stacked.as_mut_slice();
             let (phi, psi, pi) = (self.phi.as_slice(), self.psi.as_slice(), self.pi.as_slice());
+            let cr = nvb + CONTACT_ROWS;
             for c in 0..ny {
                 let col = &mut a[c * rows..(c + 1) * rows];
-                for i in 0..nvb {
-                    col[i] = self.sqrt_w[i] * phi[c * nvb + i];
-                }
-                for i in 0..CONTACT_ROWS {
-                    col[nvb + i] = self.sqrt_w[nvb + i] * psi[c * CONTACT_ROWS + i];
-                }
-                for r in 0..2 {
-                    col[nvb + CONTACT_ROWS + r] =
-                        self.sqrt_w[nvb + CONTACT_ROWS + r] * pi[c * 2 + r];
+                for (d, (&src, &s)) in self.kept_rows.iter().zip(&self.sqrt_w).enumerate() {
+                    let x = if src < nvb {
+                        phi[c * nvb + src]
+                    } else if src < cr {
+                        psi[c * CONTACT_ROWS + src - nvb]
+                    } else {
+                        pi[c * 2 + src - cr]
+                    };
+                    col[d] = s * x;
                 }
             }
+            for (d, (&src, &s)) in self.kept_rows.iter().zip(&self.sqrt_w).enumerate() {
+                // Z_COP's target is zero: the moment about the desired COP.
+                self.rhs[d] = s * if src < nvb {
+                    input.qdd_des[src] - self.phi0[src]
+                } else if src < cr {
+                    input.rdd_des[src - nvb] - self.psi0[src - nvb]
+                } else {
+                    0.0
+                };
+            }
         }
-        for i in 0..nvb {
-            self.rhs[i] = self.sqrt_w[i] * (input.qdd_des[i] - self.phi0[i]);
-        }
-        for i in 0..CONTACT_ROWS {
-            self.rhs[nvb + i] = self.sqrt_w[nvb + i] * (input.rdd_des[i] - self.psi0[i]);
-        }
-        dense::gram(&self.stacked, &mut self.h);
+        dense::gram_lower(&self.stacked, &mut self.h);
         {
             let a = self.stacked.as_slice();
             for c in 0..ny {
-                let col = &a[c * rows..(c + 1) * rows];
-                self.g[c] = -col
-                    .iter()
-                    .zip(self.rhs.iter())
-                    .map(|(x, y)| x * y)
-                    .sum::<f64>();
+                self.g[c] = -dense::dot(&a[c * rows..(c + 1) * rows], self.rhs.as_slice());
             }
+        }
+        let w = &self.weights;
+        for j in 0..nj {
+            self.h[(j, j)] += w.w_tau[j];
+        }
+        for k in 0..WRENCH_UNKNOWNS {
+            self.h[(nj + k, nj + k)] += w.w_f[k];
         }
         // The regularisers W_τ, W_f are tiny next to the contact rows' Gram entries (light feet:
         // ~1e8), so in some configurations H is singular to rounding. Then a ridge relative to H's
-        // largest diagonal (1e-12, growing ×1e3) is added and H rebuilt, at most three times.
+        // largest diagonal (1e-12, growing ×1e3) is added, at most three times.
+        let largest = (0..ny).map(|i| self.h[(i, i)]).fold(0.0, f64::max);
         let mut ridge = 0.0;
         for attempt in 0..4 {
-            if attempt > 0 {
-                dense::gram(&self.stacked, &mut self.h);
-            }
-            for j in 0..nj {
-                self.h[(j, j)] += w.w_tau[j];
-            }
-            for k in 0..WRENCH_UNKNOWNS {
-                self.h[(nj + k, nj + k)] += w.w_f[k];
-            }
-            let largest = (0..ny).map(|i| self.h[(i, i)]).fold(0.0, f64::max);
-            for i in 0..ny {
-                self.h[(i, i)] += ridge * largest;
-            }
-            if dense::cholesky_in_place(&mut self.h) {
+            if dense::cholesky(&self.h, ridge * largest, &mut self.h_l) {
                 break;
             }
             if attempt == 3 {
@@ -385,7 +447,7 @@ impl TorqueMapping {
         }
         self.y.copy_from(&self.g);
         self.y.neg_mut();
-        dense::cholesky_solve(&self.h, self.y.as_mut_slice());
+        dense::cholesky_solve(&self.h_l, self.y.as_mut_slice(), 0);
         if self.y.iter().any(|v| !v.is_finite()) {
             return Err(ControlError::InvalidValue {
                 name: "state",
