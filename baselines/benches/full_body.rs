@@ -1,7 +1,8 @@
 //! Cost of one `FullBodyBalance::act` control step (parse, measure and estimate, both LQR loops, the
 //! desired COP and the torque-mapping QP or the PID position mapping) for one env, against an anchor
 //! measured in the same run: one CRBA of the humanoid (`env_core::dynamics::crba`). The printed ratio
-//! act/anchor is what to compare across machines; the goal is ≤ 50 µs per step.
+//! act/anchor is what to compare across machines; the goal is ≤ 50 µs per step. Only the ratio:
+//! `cargo bench -p baselines --bench full_body -- --warm-up-time 1 --measurement-time 1 anchor`.
 
 #[path = "../tests/full_body_support/mod.rs"]
 mod support;
@@ -59,28 +60,34 @@ fn bench(c: &mut Criterion) {
     }
     group.finish();
 
-    // The ratio in this run: best-of-5 mean times over 2000 calls each.
-    let time = |f: &mut dyn FnMut()| {
-        (0..5)
-            .map(|_| {
-                let t = Instant::now();
-                for _ in 0..2000 {
-                    f();
-                }
-                t.elapsed().as_secs_f64() / 2000.0
-            })
-            .fold(f64::INFINITY, f64::min)
+    // The ratio in this run: act and the anchor timed in alternating batches of ~0.2 ms each (a
+    // batch that outlasts a time slice of a loaded machine is preempted: its best is not the cost),
+    // the best of 400 batches each.
+    let batch = |calls: usize, f: &mut dyn FnMut()| {
+        let t = Instant::now();
+        for _ in 0..calls {
+            f();
+        }
+        t.elapsed().as_secs_f64() / calls as f64
     };
-    let anchor = time(&mut || {
+    let mut crba_call = || {
         black_box(crba(&robot, &mut data, black_box(&q)));
-    });
+    };
+    let calls = |per_call: f64| ((2e-4 / per_call) as usize).max(1);
+    let anchor_calls = calls(batch(1000, &mut crba_call));
     for (name, feet, control) in cases {
         let (mut ctl, row) = controller(feet, control);
         let mut a = vec![0.0; ctl.action_dim()];
-        let act = time(&mut || {
+        let mut act_call = || {
             ctl.act(black_box(&row), &[false], &mut a).unwrap();
             black_box(&a);
-        });
+        };
+        let act_calls = calls(batch(100, &mut act_call));
+        let (mut act, mut anchor) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..400 {
+            anchor = anchor.min(batch(anchor_calls, &mut crba_call));
+            act = act.min(batch(act_calls, &mut act_call));
+        }
         println!(
             "{name} {:.2} us, anchor CRBA {:.2} us, ratio act/anchor = {:.2} (goal act <= 50 us)",
             act * 1e6,

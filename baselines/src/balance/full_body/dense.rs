@@ -75,6 +75,51 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64], first: usize) {
     }
 }
 
+/// Solves L Lᵀ X = B in place for every column of the row-major `x` (n × m, row i is
+/// `x[i * m..(i + 1) * m]`), `l` from [`cholesky`]. Each step is an axpy along a row of all the
+/// right-hand sides at once. `first[c]` is the row above which column c of B is zero,
+/// non-decreasing in c, so the forward sweep runs only over the columns already reached.
+pub(crate) fn cholesky_solve_rows(l: &DMatrix<f64>, x: &mut [f64], first: &[usize]) {
+    let n = l.nrows();
+    let m = first.len();
+    let s = l.as_slice();
+    let mut active = 0;
+    for j in 0..n {
+        while active < m && first[active] <= j {
+            active += 1;
+        }
+        let col = &s[j * n..(j + 1) * n];
+        let (head, tail) = x.split_at_mut((j + 1) * m);
+        let row = &mut head[j * m..j * m + active];
+        let inv = 1.0 / col[j];
+        for v in row.iter_mut() {
+            *v *= inv;
+        }
+        for (i, below) in tail.chunks_exact_mut(m).enumerate() {
+            let lij = col[j + 1 + i];
+            if lij != 0.0 {
+                axpy(-lij, row, &mut below[..active]);
+            }
+        }
+    }
+    for j in (0..n).rev() {
+        let col = &s[j * n..(j + 1) * n];
+        let (head, tail) = x.split_at_mut(j * m);
+        let row = &mut tail[..m];
+        let inv = 1.0 / col[j];
+        for v in row.iter_mut() {
+            *v *= inv;
+        }
+        // L[j, i] for i < j, from the mirrored upper triangle.
+        for (i, above) in head.chunks_exact_mut(m).enumerate() {
+            let lji = col[i];
+            if lji != 0.0 {
+                axpy(-lji, row, above);
+            }
+        }
+    }
+}
+
 /// Σ aᵢbᵢ with four partial sums.
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -27,9 +27,9 @@
 //! from the √W-scaled rows A = [Φ; Ψ; Π], the stacked least squares of the same cost. There are no friction constraints (spec §5).
 //!
 //! # Structure used
-//! M_r is factored once per solve and reused for every column of Φ_r and for φ0; τ_j's column of
-//! [N̄ᵀ, J̄ᵀ] is the unit vector e_{6+j}, so its forward sweep starts at row 6 + j, and f2's is zero in
-//! the robot rows. A foot's Jacobian is zero outside its chain to the root (12 of 31 columns), so
+//! M_r is factored once per solve and reused for every column of Φ_r and for φ0, all solved in one
+//! pass of row-wise axpys; τ_j's column of [N̄ᵀ, J̄ᵀ] is the unit vector e_{6+j}, so the forward
+//! sweep reaches it only at row 6 + j, and f2's is zero in the robot rows. A foot's Jacobian is zero outside its chain to the root (12 of 31 columns), so
 //! Ψ = J_rel Φ sums over the chain only. Zero-weight rows (the base's linear acceleration by default)
 //! are left out of A, and only H's lower triangle is formed.
 
@@ -50,6 +50,9 @@ pub const CYLINDER_NV: usize = 3;
 pub const CONTACT_ROWS: usize = 14;
 /// Wrench unknowns: two feet (6 each) and the floor force (2).
 pub const WRENCH_UNKNOWNS: usize = 14;
+/// The leading columns of the mass-matrix solves, non-zero from the base down: c_r and both feet's
+/// Jacobians (transposed).
+const SOLVE_LEAD: usize = 13;
 
 /// One mapping problem's state and targets.
 #[derive(Clone, Copy, Debug)]
@@ -93,8 +96,12 @@ pub struct TorqueMapping {
     gravity: f64,
     /// The Cholesky factor of M_r (L below the diagonal, Lᵀ above, see [`dense::cholesky`]).
     mass_l: DMatrix<f64>,
-    bias: DVector<f64>,
-    /// Φ (nvb × ny), solved in place from [N̄ᵀ, J̄ᵀ].
+    /// The right-hand sides of M_r X = [c_r, J_lᵀ, J_rᵀ, Nᵀ], row-major (nv × (13 + nj)), solved
+    /// together; `first_row[c]` is the row above which column c is zero (Nᵀ's τ_j column is the
+    /// unit vector e_{6+j}).
+    solves: Vec<f64>,
+    first_row: Vec<usize>,
+    /// Φ (nvb × ny).
     phi: DMatrix<f64>,
     phi0: DVector<f64>,
     /// J_relᵀ (nvb × 14), stored transposed so each row of J_rel is a contiguous column.
@@ -181,7 +188,11 @@ impl TorqueMapping {
             cylinder,
             gravity,
             mass_l: DMatrix::zeros(nv, nv),
-            bias: DVector::zeros(nv),
+            solves: vec![0.0; nv * (SOLVE_LEAD + nj)],
+            first_row: (0..SOLVE_LEAD)
+                .map(|_| 0)
+                .chain((0..nj).map(|j| BASE_NV + j))
+                .collect(),
             phi: DMatrix::zeros(nvb, ny),
             phi0: DVector::zeros(nvb),
             j_rel_t: DMatrix::zeros(nvb, CONTACT_ROWS),
@@ -237,15 +248,23 @@ impl TorqueMapping {
                     .into(),
             });
         }
-        self.bias
-            .copy_from(nonlinear_effects(robot, data, input.q, input.v));
+        let m = self.first_row.len();
+        let x = &mut self.solves;
+        x.fill(0.0);
+        for (k, c) in nonlinear_effects(robot, data, input.q, input.v)
+            .iter()
+            .enumerate()
+        {
+            x[k * m] = *c;
+        }
+        for j in 0..nj {
+            x[(BASE_NV + j) * m + SOLVE_LEAD + j] = 1.0;
+        }
 
-        // [N̄ᵀ, J̄ᵀ] in Φ's place, the contact Jacobians in J_relᵀ.
+        // Φ's cylinder rows of [N̄ᵀ, J̄ᵀ] (its robot rows are the solves'), the contact Jacobians
+        // in J_relᵀ.
         self.phi.fill(0.0);
         self.j_rel_t.fill(0.0);
-        for j in 0..nj {
-            self.phi[(BASE_NV + j, j)] = 1.0;
-        }
         let mut ankles = [Vector3::zeros(); 2];
         for side in 0..2 {
             let link = input.foot_links[side];
@@ -265,7 +284,7 @@ impl TorqueMapping {
             for &c in &support[..support.len() - CYLINDER_NV] {
                 for r in 0..6 {
                     let x = jac[(r, c)];
-                    self.phi[(c, col + r)] = x;
+                    self.solves[c * m + 1 + 6 * side + r] = x;
                     self.j_rel_t[(c, 6 * side + r)] = x;
                 }
             }
@@ -316,21 +335,16 @@ impl TorqueMapping {
             self.phi[(nv + 1, f2 + 1)] = 1.0 / m0;
         }
 
-        // Φ_r = M_r⁻¹ [Nᵀ, J_lᵀ, J_rᵀ, 0] column by column (τ_j's column is the unit vector
-        // e_{6+j}, f2's is zero), φ0 = −M̄⁻¹ c̄.
-        for (c, col) in self
-            .phi
-            .as_mut_slice()
-            .chunks_exact_mut(nvb)
-            .take(nj + 12)
-            .enumerate()
-        {
-            let first = if c < nj { BASE_NV + c } else { 0 };
-            dense::cholesky_solve(&self.mass_l, &mut col[..nv], first);
-        }
-        dense::cholesky_solve(&self.mass_l, self.bias.as_mut_slice(), 0);
-        for i in 0..nv {
-            self.phi0[i] = -self.bias[i];
+        // Φ_r = M_r⁻¹ [Nᵀ, J_lᵀ, J_rᵀ, 0] (f2's robot rows are zero), φ0 = −M̄⁻¹ c̄.
+        dense::cholesky_solve_rows(&self.mass_l, &mut self.solves, &self.first_row);
+        for (k, row) in self.solves.chunks_exact(m).enumerate() {
+            self.phi0[k] = -row[0];
+            for j in 0..nj {
+                self.phi[(k, j)] = row[SOLVE_LEAD + j];
+            }
+            for r in 0..12 {
+                self.phi[(k, nj + r)] = row[1 + r];
+            }
         }
         self.phi0[nv] = 0.0;
         // An infinitely heavy cylinder is a fixed one: nothing, gravity included, moves it.
