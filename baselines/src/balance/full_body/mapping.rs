@@ -104,11 +104,12 @@ pub struct TorqueMapping {
     /// Φ (nvb × ny).
     phi: DMatrix<f64>,
     phi0: DVector<f64>,
-    /// J_relᵀ (nvb × 14), stored transposed so each row of J_rel is a contiguous column.
-    j_rel_t: DMatrix<f64>,
+    /// J_rel (14 × nvb): column k is what coordinate k's rate adds to the contact rows.
+    j_rel: DMatrix<f64>,
     /// The coordinates each foot's rows of J_rel can depend on: the foot's chain to the root, then
     /// the cylinder's. All others are structurally zero, so Ψ = J_rel Φ skips them.
     support: [Vec<usize>; 2],
+    support_union: Vec<usize>,
     drift: DVector<f64>,
     psi: DMatrix<f64>,
     psi0: DVector<f64>,
@@ -116,6 +117,9 @@ pub struct TorqueMapping {
     /// The rows of [Φ; Ψ; Π] with a non-zero weight, √W-scaled, padded with zero rows to a multiple
     /// of 4 (the dot kernel's width), and the right-hand side of the stacked least squares.
     kept_rows: Vec<usize>,
+    /// How many of `kept_rows` are Φ's and Ψ's (the rest are Π's).
+    kept_q: usize,
+    kept_c: usize,
     stacked: DMatrix<f64>,
     rhs: DVector<f64>,
     sqrt_w: Vec<f64>,
@@ -181,6 +185,11 @@ impl TorqueMapping {
             .map(|(i, w)| (i, w.sqrt()))
             .unzip();
         let rows = kept_rows.len().div_ceil(4) * 4;
+        let kept_q = kept_rows.iter().filter(|&&r| r < nvb).count();
+        let kept_c = kept_rows
+            .iter()
+            .filter(|&&r| (nvb..nvb + CONTACT_ROWS).contains(&r))
+            .count();
         Ok(TorqueMapping {
             nv,
             nj,
@@ -195,13 +204,16 @@ impl TorqueMapping {
                 .collect(),
             phi: DMatrix::zeros(nvb, ny),
             phi0: DVector::zeros(nvb),
-            j_rel_t: DMatrix::zeros(nvb, CONTACT_ROWS),
+            j_rel: DMatrix::zeros(CONTACT_ROWS, nvb),
             support: [Vec::with_capacity(nvb), Vec::with_capacity(nvb)],
+            support_union: Vec::with_capacity(2 * nvb),
             drift: DVector::zeros(CONTACT_ROWS),
             psi: DMatrix::zeros(CONTACT_ROWS, ny),
             psi0: DVector::zeros(CONTACT_ROWS),
             pi: DMatrix::zeros(2, ny),
             kept_rows,
+            kept_q,
+            kept_c,
             stacked: DMatrix::zeros(rows, ny),
             rhs: DVector::zeros(rows),
             sqrt_w,
@@ -262,9 +274,9 @@ impl TorqueMapping {
         }
 
         // Φ's cylinder rows of [N̄ᵀ, J̄ᵀ] (its robot rows are the solves'), the contact Jacobians
-        // in J_relᵀ.
+        // in J_rel.
         self.phi.fill(0.0);
-        self.j_rel_t.fill(0.0);
+        self.j_rel.fill(0.0);
         let mut ankles = [Vector3::zeros(); 2];
         for side in 0..2 {
             let link = input.foot_links[side];
@@ -285,7 +297,7 @@ impl TorqueMapping {
                 for r in 0..6 {
                     let x = jac[(r, c)];
                     self.solves[c * m + 1 + 6 * side + r] = x;
-                    self.j_rel_t[(c, 6 * side + r)] = x;
+                    self.j_rel[(6 * side + r, c)] = x;
                 }
             }
             let l = &robot.links[link];
@@ -296,11 +308,11 @@ impl TorqueMapping {
             // −J_c(p) rows: cylinder point velocity [ẋ + θ̇ r_z, 0, ż − θ̇ r_x], angular [0, θ̇, 0].
             let (cx, cz, ct) = (nv, nv + 1, nv + 2);
             let row = 6 * side;
-            self.j_rel_t[(cx, row)] = -1.0;
-            self.j_rel_t[(ct, row)] = -rel.z;
-            self.j_rel_t[(cz, row + 2)] = -1.0;
-            self.j_rel_t[(ct, row + 2)] = rel.x;
-            self.j_rel_t[(ct, row + 4)] = -1.0;
+            self.j_rel[(row, cx)] = -1.0;
+            self.j_rel[(row, ct)] = -rel.z;
+            self.j_rel[(row + 2, cz)] = -1.0;
+            self.j_rel[(row + 2, ct)] = rel.x;
+            self.j_rel[(row + 4, ct)] = -1.0;
             // Reaction on the cylinder: −J_cᵀ f1 in Φ's cylinder rows (before M_c⁻¹).
             let m0 = self.cylinder.mass;
             let i0 = self.cylinder.inertia;
@@ -327,9 +339,9 @@ impl TorqueMapping {
         {
             let (m0, i0) = (self.cylinder.mass, self.cylinder.inertia);
             let f2 = nj + 12;
-            self.j_rel_t[(nv, 12)] = 1.0;
-            self.j_rel_t[(nv + 2, 12)] = -r0;
-            self.j_rel_t[(nv + 1, 13)] = 1.0;
+            self.j_rel[(12, nv)] = 1.0;
+            self.j_rel[(12, nv + 2)] = -r0;
+            self.j_rel[(13, nv + 1)] = 1.0;
             self.phi[(nv, f2)] = 1.0 / m0;
             self.phi[(nv + 2, f2)] = -r0 / i0;
             self.phi[(nv + 1, f2 + 1)] = 1.0 / m0;
@@ -355,32 +367,39 @@ impl TorqueMapping {
         };
         self.phi0[nv + 2] = 0.0;
 
-        // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift, over each row's support.
+        // Ψ = J_rel Φ, ψ0 = J_rel φ0 + drift, as sums of J_rel's columns over the coordinates either
+        // foot's rows depend on (the union of both supports), 14 accumulators at a time.
         {
-            let jrt = self.j_rel_t.as_slice();
-            let floor = &self.support[0][self.support[0].len() - CYLINDER_NV..];
-            let row_support = |r: usize| -> &[usize] {
-                if r < 12 {
-                    &self.support[r / 6]
-                } else {
-                    floor
+            let union = &mut self.support_union;
+            union.clear();
+            union.extend_from_slice(&self.support[0]);
+            union.extend_from_slice(&self.support[1]);
+            union.sort_unstable();
+            union.dedup();
+            let jrt = self.j_rel.as_slice();
+            let apply = |x: &[f64], out: &mut [f64]| {
+                let mut acc = [0.0; CONTACT_ROWS];
+                for &k in union.iter() {
+                    let p = x[k];
+                    if p != 0.0 {
+                        for (a, j) in acc.iter_mut().zip(&jrt[k * CONTACT_ROWS..]) {
+                            *a += p * j;
+                        }
+                    }
                 }
-            };
-            let apply = |r: usize, x: &[f64]| -> f64 {
-                let jr = &jrt[r * nvb..(r + 1) * nvb];
-                row_support(r).iter().map(|&k| jr[k] * x[k]).sum()
+                out.copy_from_slice(&acc);
             };
             let phi = self.phi.as_slice();
-            let psi = self.psi.as_mut_slice();
-            for (c, out) in psi.chunks_exact_mut(CONTACT_ROWS).enumerate() {
-                let x = &phi[c * nvb..(c + 1) * nvb];
-                for (r, o) in out.iter_mut().enumerate() {
-                    *o = apply(r, x);
-                }
+            for (c, out) in self
+                .psi
+                .as_mut_slice()
+                .chunks_exact_mut(CONTACT_ROWS)
+                .enumerate()
+            {
+                apply(&phi[c * nvb..(c + 1) * nvb], out);
             }
-            for r in 0..CONTACT_ROWS {
-                self.psi0[r] = apply(r, self.phi0.as_slice()) + self.drift[r];
-            }
+            apply(self.phi0.as_slice(), self.psi0.as_mut_slice());
+            self.psi0 += &self.drift;
         }
 
         // Π: Eᵀ[(pᵢ − p_d)×] on forces, Eᵀ on moments.
@@ -404,17 +423,23 @@ impl TorqueMapping {
             let a = self.stacked.as_mut_slice();
             let (phi, psi, pi) = (self.phi.as_slice(), self.psi.as_slice(), self.pi.as_slice());
             let cr = nvb + CONTACT_ROWS;
+            let (nq, nc) = (self.kept_q, self.kept_c);
+            let (src, sw) = (&self.kept_rows, &self.sqrt_w);
             for c in 0..ny {
                 let col = &mut a[c * rows..(c + 1) * rows];
-                for (d, (&src, &s)) in self.kept_rows.iter().zip(&self.sqrt_w).enumerate() {
-                    let x = if src < nvb {
-                        phi[c * nvb + src]
-                    } else if src < cr {
-                        psi[c * CONTACT_ROWS + src - nvb]
-                    } else {
-                        pi[c * 2 + src - cr]
-                    };
-                    col[d] = s * x;
+                let (x, y, z) = (
+                    &phi[c * nvb..(c + 1) * nvb],
+                    &psi[c * CONTACT_ROWS..(c + 1) * CONTACT_ROWS],
+                    &pi[c * 2..(c + 1) * 2],
+                );
+                for d in 0..nq {
+                    col[d] = sw[d] * x[src[d]];
+                }
+                for d in nq..nq + nc {
+                    col[d] = sw[d] * y[src[d] - nvb];
+                }
+                for d in nq + nc..src.len() {
+                    col[d] = sw[d] * z[src[d] - cr];
                 }
             }
             for (d, (&src, &s)) in self.kept_rows.iter().zip(&self.sqrt_w).enumerate() {
