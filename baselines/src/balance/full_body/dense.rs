@@ -8,32 +8,34 @@ use nalgebra::DMatrix;
 
 /// Factors the symmetric `a + shift·I` (n × n; only its lower triangle is read) as L Lᵀ into `l`:
 /// L in the lower triangle and Lᵀ in the upper one, so both triangular solves of [`cholesky_solve`]
-/// run down columns. Row by row (up-looking): L[i, j] = (a[i, j] − L[i, :j]·L[j, :j]) / L[j, j],
-/// each a dot product of two rows of L, which are contiguous columns of the upper triangle. False
-/// if the matrix is not numerically positive definite. `a` is left as it was, so a failed
-/// factorization can be retried with a larger shift.
+/// run down columns. Left-looking, column oriented. False if the matrix is not numerically positive
+/// definite. `a` is left as it was, so a failed factorization can be retried with a larger shift.
 pub(crate) fn cholesky(a: &DMatrix<f64>, shift: f64, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     let sa = a.as_slice();
     let s = l.as_mut_slice();
-    for i in 0..n {
-        let (done, rest) = s.split_at_mut(i * n);
-        let row = &mut rest[..i + 1];
-        for j in 0..i {
-            let rj = &done[j * n..j * n + j + 1];
-            let t = sa[j * n + i] - dot(&row[..j], &rj[..j]);
-            row[j] = t / rj[j];
+    for j in 0..n {
+        let (done, rest) = s.split_at_mut(j * n);
+        let col = &mut rest[j..n];
+        col.copy_from_slice(&sa[j * n + j..(j + 1) * n]);
+        col[0] += shift;
+        for k in 0..j {
+            let ljk = done[k * n + j];
+            if ljk != 0.0 {
+                axpy(-ljk, &done[k * n + j..(k + 1) * n], col);
+            }
         }
-        let d = sa[i * n + i] + shift - dot(&row[..i], &row[..i]);
+        let d = col[0];
         if d <= 0.0 || !d.is_finite() {
             return false;
         }
-        row[i] = d.sqrt();
-    }
-    // L's lower triangle from the rows in the upper one.
-    for j in 0..n {
+        let inv = 1.0 / d.sqrt();
+        for x in col.iter_mut() {
+            *x *= inv;
+        }
+        // Row j of Lᵀ: L[i, j] into (j, i) of the later columns i.
         for i in j + 1..n {
-            s[j * n + i] = s[i * n + j];
+            rest[(i - j) * n + j] = rest[i];
         }
     }
     true
