@@ -234,7 +234,9 @@ pub fn jdot_qdot(
 }
 
 /// [`jdot_qdot`] from the state of the last [`forward_kinematics_velocity`], so several points
-/// share one pass over the tree.
+/// share one pass over the tree. After [`crate::dynamics::rnea`] (or `nonlinear_effects`) instead,
+/// `data.a` also holds the world's upward acceleration −g, so the linear rows come out shifted by
+/// −`data.gravity`.
 pub fn point_jdot_qdot(
     robot: &Robot,
     data: &Data,

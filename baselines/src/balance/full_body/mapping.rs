@@ -29,18 +29,17 @@
 //! # Structure used
 //! M_r is factored once per solve and reused for every column of Φ_r and for φ0, all solved in one
 //! pass of row-wise axpys; τ_j's column of [N̄ᵀ, J̄ᵀ] is the unit vector e_{6+j}, so the forward
-//! sweep reaches it only at row 6 + j, and f2's is zero in the robot rows. A foot's Jacobian is zero outside its chain to the root (12 of 31 columns), so
-//! Ψ = J_rel Φ sums over the chain only. Zero-weight rows (the base's linear acceleration by default)
-//! are left out of A, and only H's lower triangle is formed.
+//! sweep reaches it only at row 6 + j, and f2's is zero in the robot rows. A foot's Jacobian is zero
+//! outside its chain to the root (12 of 31 columns), so Ψ = J_rel Φ sums over the chain only. The
+//! feet's J̇q̇ reuse the RNEA's pass over the tree. Zero-weight rows (the base's linear acceleration
+//! by default) are left out of A, and only H's lower triangle is formed.
 
 use super::cop::CopPlane;
 use super::dense;
 use super::estimate::CylinderState;
 use super::geometry::CylinderParams;
 use crate::control::ControlError;
-use env_core::dynamics::{
-    crba, forward_kinematics_velocity, jacobian, nonlinear_effects, point_jdot_qdot, Data,
-};
+use env_core::dynamics::{crba, jacobian, nonlinear_effects, point_jdot_qdot, Data};
 use env_core::model::{Robot, BASE_NV};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -322,15 +321,20 @@ impl TorqueMapping {
             self.phi[(nv + 2, col + 2)] = rel.x / i0;
             self.phi[(nv + 2, col + 4)] = -1.0 / i0;
         }
-        // Drift J̇q̇ of both feet from one velocity pass, minus the cylinder's material-point
-        // acceleration under each ankle: centripetal −θ̇² r (x–z).
-        forward_kinematics_velocity(robot, data, input.q, input.v);
+        // Drift J̇q̇ of both feet from the body velocities and accelerations `nonlinear_effects` left
+        // in `data`, minus the cylinder's material-point acceleration under each ankle: centripetal
+        // −θ̇² r (x–z). Its RNEA accelerated the world by −g (Featherstone's gravity), which adds −g
+        // to every point's classical acceleration and nothing to the angular ones: g is added back.
         let w2 = cyl.omega * cyl.omega;
+        let gravity = data.gravity;
         for side in 0..2 {
             let jd = point_jdot_qdot(robot, data, input.foot_links[side], &Vector3::zeros());
             let rel = ankles[side] - cyl.centre;
             for r in 0..6 {
                 self.drift[6 * side + r] = jd[r];
+            }
+            for k in 0..3 {
+                self.drift[6 * side + k] += gravity[k];
             }
             self.drift[6 * side] += w2 * rel.x;
             self.drift[6 * side + 2] += w2 * rel.z;
