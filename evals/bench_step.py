@@ -18,8 +18,9 @@ default wrappers.
 
 Baseline controller: ``geta.baselines.FullBodyBalance`` 's compute time per control step on observations
 recorded from the env under its own control (the env's stepping excluded), through ``predict`` (one env:
-the Python wrapper included) and per env of a batch of 16 in one Rust call. The anchor is one
-``Humanoid-v5`` env step measured in the same run; goal: <= 50 us per control step.
+the Python wrapper included) and per env of a batch of 16 in one Rust call, in CPU time of the calling
+thread. The anchor is one ``Humanoid-v5`` env step (CPU time) measured in the same run; goal: <= 50 us
+per control step.
 
     python evals/bench_step.py [--steps N]
 """
@@ -116,12 +117,14 @@ def recorded_observations(env: gym.Env, policy: FullBodyBalance, steps: int) -> 
 
 
 def best_time(f, calls: int, repeats: int = 3) -> float:
+    """Best CPU seconds of this thread per call of ``f`` over ``repeats`` runs (the controller acts on
+    the calling thread, batches included; CPU time is what a loaded machine moves least)."""
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for _ in range(calls):
             f()
-        best = min(best, (time.perf_counter() - t0) / calls)
+        best = min(best, (time.thread_time() - t0) / calls)
     return best
 
 
@@ -143,11 +146,11 @@ def controller_cost(kwargs: dict, steps: int, batch: int) -> tuple[float, float]
 
 def controller_rows(steps: int) -> None:
     anchor_id = "Humanoid-v5"
-    anchor = 1.0 / steps_per_second(gym.make(anchor_id, terminate_when_unhealthy=False), steps)
+    anchor = 1.0 / step_rates(gym.make(anchor_id, terminate_when_unhealthy=False), steps)[1]
     batch = 16
     print(
-        f"| controller | kwargs | predict, 1 env (us/step) | batch of {batch} (us/env) "
-        f"| ratio vs {anchor_id} step |"
+        f"| controller | kwargs | predict, 1 env (CPU us/step) | batch of {batch} (CPU us/env) "
+        f"| ratio vs {anchor_id} step (CPU) |"
     )
     print("|---|---|---|---|---|")
     print(f"| {anchor_id} env step (anchor) | | {1e6 * anchor:.1f} | | 1.00 |")
