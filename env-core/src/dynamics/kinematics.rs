@@ -147,16 +147,21 @@ pub fn forward_kinematics_velocity(robot: &Robot, data: &mut Data, q: &[f64], v:
     }
 }
 
+/// `data.path`: the bodies from `body` up to the root.
+fn fill_path(robot: &Robot, data: &mut Data, body: usize) {
+    data.path.clear();
+    let mut i = Some(body);
+    while let Some(b) = i {
+        data.path.push(b);
+        i = robot.bodies[b].parent;
+    }
+}
+
 /// Poses of the bodies from the root to `body` only: a Jacobian needs no other.
 fn chain_kinematics(robot: &Robot, data: &mut Data, q: &[f64], body: usize) {
     assert_eq!(q.len(), robot.nq, "q must have nq entries");
-    let mut path = std::mem::take(&mut data.path);
-    path.clear();
-    let mut i = Some(body);
-    while let Some(b) = i {
-        path.push(b);
-        i = robot.bodies[b].parent;
-    }
+    fill_path(robot, data, body);
+    let path = std::mem::take(&mut data.path);
     for &b in path.iter().rev() {
         if b == 0 {
             data.parent_from_body[0] = base_pose(q);
@@ -190,6 +195,28 @@ pub fn jacobian<'d>(
 ) -> &'d nalgebra::DMatrix<f64> {
     let body = robot.links[link].body;
     chain_kinematics(robot, data, q, body);
+    chain_jacobian(robot, data, link, point)
+}
+
+/// [`jacobian`] from the poses of the last [`forward_kinematics`] (or any pass that set the
+/// link's ancestors at the same `q`), so several points share one pass over the tree.
+pub fn point_jacobian<'d>(
+    robot: &Robot,
+    data: &'d mut Data,
+    link: usize,
+    point: &Vector3<f64>,
+) -> &'d nalgebra::DMatrix<f64> {
+    fill_path(robot, data, robot.links[link].body);
+    chain_jacobian(robot, data, link, point)
+}
+
+/// The Jacobian over `data.path` (the link's body up to the root) from the current poses.
+fn chain_jacobian<'d>(
+    robot: &Robot,
+    data: &'d mut Data,
+    link: usize,
+    point: &Vector3<f64>,
+) -> &'d nalgebra::DMatrix<f64> {
     let p = link_pose(robot, data, link).act_point(point);
     // Column-major 6 x nv: column c is js[6c..6c + 6], linear rows first.
     let js = data.jacobian.as_mut_slice();

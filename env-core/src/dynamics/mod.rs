@@ -26,7 +26,7 @@ pub use centroidal::{center_of_mass, centroidal_momentum_matrix, com_jacobian};
 pub use crba::crba;
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, jacobian, jdot_qdot, link_pose,
-    point_jdot_qdot,
+    point_jacobian, point_jdot_qdot,
 };
 pub use rnea::{nonlinear_effects, rnea};
 

@@ -181,6 +181,31 @@ fn jacobian_matches_finite_differences_of_point_motion() {
     }
 }
 
+/// The shared-pass variants give what the self-contained calls give: `point_jacobian` after a full
+/// forward kinematics, and `point_jdot_qdot` after RNEA, whose accelerations carry the world's −g.
+#[test]
+fn point_jacobian_and_jdot_qdot_reuse_a_full_pass() {
+    let robot = humanoid(Feet::Geta);
+    let mut data = Data::new(&robot);
+    let mut rng = Rng::new(11);
+    let (q, v) = random_state(&robot, &mut rng);
+    let point = Vector3::new(0.02, -0.01, 0.03);
+    for link in [robot.links.len() - 1, robot.links.len() / 2] {
+        let j = jacobian(&robot, &mut data, &q, link, &point).clone();
+        let jd = jdot_qdot(&robot, &mut data, &q, &v, link, &point);
+        nonlinear_effects(&robot, &mut data, &q, &v);
+        let jd_rnea = point_jdot_qdot(&robot, &data, link, &point);
+        for k in 0..6 {
+            let g = if k < 3 { data.gravity[k] } else { 0.0 };
+            assert!(
+                (jd_rnea[k] + g - jd[k]).abs() < 1e-12 * jd.norm().max(1.0),
+                "row {k}"
+            );
+        }
+        assert_eq!(point_jacobian(&robot, &mut data, link, &point), &j);
+    }
+}
+
 #[test]
 fn com_jacobian_and_centroidal_momentum_match_direct_sums() {
     let robot = humanoid(Feet::Flat);

@@ -39,7 +39,7 @@ use super::dense;
 use super::estimate::CylinderState;
 use super::geometry::CylinderParams;
 use crate::control::ControlError;
-use env_core::dynamics::{crba, jacobian, nonlinear_effects, point_jdot_qdot, Data};
+use env_core::dynamics::{crba, nonlinear_effects, point_jacobian, point_jdot_qdot, Data};
 use env_core::model::{Robot, BASE_NV};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -290,7 +290,8 @@ impl TorqueMapping {
             support.extend((0..BASE_NV).rev());
             support.reverse();
             support.extend(nv..nvb);
-            let jac = jacobian(robot, data, input.q, link, &Vector3::zeros());
+            // The poses are the RNEA's forward kinematics at the same q.
+            let jac = point_jacobian(robot, data, link, &Vector3::zeros());
             let col = nj + 6 * side;
             for &c in &support[..support.len() - CYLINDER_NV] {
                 for r in 0..6 {
