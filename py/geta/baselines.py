@@ -319,6 +319,8 @@ class FullBodyBalance:
         config: overrides of ``FullBodyConfig::default()`` by field name (gains ``kp_joint``,
             ``kd_joint``, weights ``w_cop_sagittal``, ``w_contact``, ..., PID ``pid_sagittal_kp``, ...,
             control period ``dt``); an unknown key is a ``ValueError`` that lists the known ones.
+            ``sensor_noise``, the noise the estimator assumes, defaults to the env's own
+            ``sensor_noise`` kwarg: its IMU fusion and pitch-bias estimate run only on noisy sensors.
     """
 
     def __init__(self, env, config: dict[str, float] | None = None):
@@ -326,6 +328,7 @@ class FullBodyBalance:
         if env_id != CYLINDER_BALANCE:
             raise ValueError(f"FullBodyBalance supports {CYLINDER_BALANCE}, got {env_id!r}")
         model = {k: kwargs.get(k, default) for k, default in _FULL_BODY_KWARGS.items()}
+        config = {"sensor_noise": float(kwargs.get("sensor_noise", 0.0)), **(config or {})}
         self._native = _native.FullBodyBalance(num_envs=num_envs, config=config, **model)
         self.num_envs = num_envs
         self._started = np.zeros(num_envs, dtype=bool)

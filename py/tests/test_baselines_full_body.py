@@ -105,6 +105,25 @@ def test_the_env_kwargs_set_the_model():
     assert state is None and action.shape == (NJ,) and np.all(np.abs(action) <= 1.0)
 
 
+def test_the_estimator_assumes_the_envs_sensor_noise():
+    # Its IMU fusion and pitch-bias estimate run only when told the sensors are noisy, and the env
+    # kwarg tells it unless the config says otherwise.
+    env = gym.make(ENV, feet="geta", sensor_noise=1.0)
+    policies = [
+        FullBodyBalance(env),
+        FullBodyBalance(env, config={"sensor_noise": 1.0}),
+        FullBodyBalance(env, config={"sensor_noise": 0.0}),
+    ]
+    obs, _ = env.reset(seed=2)
+    differs = False
+    for step in range(50):
+        actions = [p.predict(obs, episode_start=np.array([step == 0]))[0] for p in policies]
+        np.testing.assert_array_equal(actions[0], actions[1])
+        differs |= not np.array_equal(actions[0], actions[2])
+        obs = env.step(actions[0])[0]
+    assert differs
+
+
 def test_bad_input_raises_errors_that_name_the_problem():
     with pytest.raises(ValueError, match="CylinderBalance"):
         FullBodyBalance(gym.make("geta/SagittalCylinder-v0"))
