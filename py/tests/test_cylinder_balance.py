@@ -32,9 +32,13 @@ def test_spaces_time_limit_and_float32_observations():
     assert env.action_space.shape == (25,)
     obs, info = env.reset(seed=0)
     assert obs.shape == (72,) and obs.dtype == np.float32
-    # At rest on the cylinder: upright pelvis, the accelerometer reads +g up.
-    assert obs[3] == pytest.approx(1.0, abs=1e-6)
-    np.testing.assert_allclose(obs[7:10], [0.0, 0.0, 9.81], atol=1e-5)
+    # At rest on the cylinder (seated by reset's hold phase, so the pelvis may lean by a few mrad):
+    # upright pelvis, the accelerometer reads +g up in the pelvis frame.
+    assert obs[3] == pytest.approx(1.0, abs=1e-4)
+    assert np.linalg.norm(obs[7:10]) == pytest.approx(9.81, abs=1e-4)
+    assert obs[9] == pytest.approx(9.81, abs=1e-3)
+    # Seated: the ankle F/T normal forces (sole z) already carry the robot's weight (65 kg).
+    assert obs[62] + obs[68] == pytest.approx(65.0 * 9.81, rel=0.03)
     obs, reward, terminated, truncated, info = env.step(np.zeros(25, dtype=np.float32))
     assert obs.dtype == np.float32
     # The feet carry the robot: the two ankle F/T normal forces (sole z) are loaded.
@@ -80,6 +84,8 @@ def test_same_seed_same_rollout():
         ({"contact_damping_ratio": 0.0}, ValueError, "contact_damping_ratio"),
         ({"sensor_noise": -1.0}, ValueError, "sensor_noise"),
         ({"mass_scale": float("nan")}, ValueError, "mass_scale"),
+        ({"settle_time": -0.1}, ValueError, "settle_time"),
+        ({"settle_time": 5.0}, ValueError, "settle_time"),
         ({"wheels": 2}, ValueError, "known: feet"),
         ({"cylinder_radius": [0.3]}, TypeError, "cylinder_radius"),
     ],

@@ -8,7 +8,8 @@
 //! ([`crate::sim::rapier::Humanoid`]: spherical waist, shoulders, hips and ankles, self-collision
 //! off, no joint damping in torque control). It starts at rest on top of the cylinder, facing +x,
 //! feet side by side along the cylinder axis, in the statically balanced crouch of
-//! [`pose::standing_pose`].
+//! [`pose::standing_pose`] (plus `reset_noise_scale` on the joints), seated by reset's hold phase
+//! (`settle_time`, see [`settle`]): the first observation is a loaded standing state.
 //!
 //! # Time step and contacts
 //! One 2 ms physics step per env step (500 Hz control; `frame_skip` physics steps per env step to
@@ -59,6 +60,7 @@
 mod config;
 pub mod pose;
 pub(crate) mod scene;
+mod settle;
 
 pub use config::{
     Control, CylinderBalanceConfig, Observe, PushDirection, PHYSICS_DT, POSITION_CONTACT,
@@ -182,7 +184,7 @@ impl CylinderBalance {
                 .link_index("r_foot")
                 .map_err(|e| EnvError::config("robot", e.to_string()))?,
         ];
-        let (world, humanoid) = Self::build_world(&config, &robot, &q0)?;
+        let (world, humanoid) = Self::build_world(&config, &robot, &q0, false)?;
         let n = robot.joints.len();
         let noise = SensorNoise::typical().scaled(config.sensor_noise);
         let sensors = Sensors::new(feet_links, n, &noise, 9.81)?;
@@ -251,10 +253,13 @@ impl CylinderBalance {
         })
     }
 
+    /// The world with the robot at `q` resting on the cylinder, seated by the reset's hold phase
+    /// if `seat` (see [`settle`]).
     fn build_world(
         config: &CylinderBalanceConfig,
         robot: &Robot,
         q: &[f64],
+        seat: bool,
     ) -> Result<(World, Humanoid), EnvError> {
         let mut world = World::new(&config.world())?;
         let humanoid = Humanoid::build(
@@ -269,6 +274,11 @@ impl CylinderBalance {
             q,
         )?;
         Self::rest_on_cylinder(&mut world, &humanoid, q)?;
+        if seat {
+            let steps = (config.settle_time() / PHYSICS_DT).round() as usize;
+            settle::settle(&mut world, &humanoid, q, steps, config.torque_limit_scale)?;
+        }
+        humanoid.set_joint_damping(&mut world, &vec![0.0; humanoid.num_joints()])?;
         if config.control == Control::Position {
             // The servos' D term is rapier's implicit joint damping: stable at any gain, and on the
             // true joint velocity (the P term uses the encoder angles).
@@ -465,7 +475,7 @@ impl Env for CylinderBalance {
                 *x += self.rng.uniform_in(-s, s);
             }
         }
-        let (world, humanoid) = Self::build_world(&self.config, &self.robot, &q)?;
+        let (world, humanoid) = Self::build_world(&self.config, &self.robot, &q, true)?;
         self.world = world;
         self.humanoid = humanoid;
         self.time = 0.0;
@@ -474,12 +484,13 @@ impl Env for CylinderBalance {
         let p = self.config.push;
         if p.force != 0.0 && p.duration > 0.0 {
             let (ux, uy) = self.config.push_direction.unit();
-            // At the pelvis centre of mass, the root body's origin (see `Humanoid`).
+            // At the pelvis centre of mass, the root body's origin (see `Humanoid`). The world's
+            // clock has run through the hold phase; the episode's starts now.
             self.world.add_push(Push {
                 body: self.humanoid.root_body(),
                 local_point: Vector::ZERO,
                 force: Vector::new(ux, uy, 0.0) * p.force,
-                start: self.push_start,
+                start: self.world.time() + self.push_start,
                 duration: p.duration,
             })?;
         }

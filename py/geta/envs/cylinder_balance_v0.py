@@ -23,7 +23,15 @@ class CylinderBalanceEnv(GetaEnv):
     the position servos hold only on rapier's default soft ones (1 substep, 30 Hz, ratio 10). The robot starts at rest on top
     of the cylinder, facing +x, feet side by side along the cylinder axis, in a slight crouch whose centre
     of mass is straight above the contact (flat feet: the contact line under the ankles; geta: the two teeth
-    straddling the top). It is not statically stable: without control it falls in about 0.3 s.
+    straddling the top). It is not statically stable: without control it falls in about 0.3 s. Reset seats flat
+    feet: the robot is built at the noisy reset pose and held there for ``settle_time`` (0.1 s) by stiff
+    joint servos on the cylinder locked against rolling (free to seat on the floor), then the cylinder is
+    released and the episode starts (``info["time"]`` 0, the push time counted from here). So the first
+    observation is a loaded standing state: the ankle F/T carry the static contact force (their vertical
+    sum is the robot's weight to 2%), the joints are at the reset angles, the robot is still. With
+    ``settle_time=0`` (the default for geta feet, whose two teeth let the held robot sway and lean onto
+    one tooth) the first observation's F/T read 0 N (no contact solved yet) and the feet seat under the
+    controller.
 
     A controller's model of the robot is ``env.unwrapped`` 's Rust ``CylinderBalance::robot()`` (the
     shipped URDF with the env's feet, unscaled masses: ``geta.model`` loads the same file), with the
@@ -109,13 +117,16 @@ class CylinderBalanceEnv(GetaEnv):
     | ``observe`` | ``"sensors"`` | ``"sensors"`` or ``"privileged"`` |
     | ``torque_limit_scale`` | 1 | factor on the effort limits (action scale and clipping) |
     | ``reset_noise_scale`` | 0.005 | uniform noise (rad) on the initial joint angles |
+    | ``settle_time`` | 0.1 (flat), 0 (geta) | s in [0, 1]: reset's hold phase on the locked cylinder (above); 0 for none |
     | ``fall_angle``, ``fall_height`` | 0.8, 0.3 | termination: pelvis tilt (rad), pelvis drop (m) |
     | ``max_cylinder_travel``, ``foot_off_time`` | 1.5, 0.05 | termination: cylinder travel (m), foot off the cylinder (s) |
     | ``healthy_reward``, ``upright_weight``, ``feet_weight``, ``rest_weight``, ``effort_weight`` | 1, 1, 0.5, 0.1, 1e-3 | reward weights |
     | ``max_episode_steps`` | 10000 | gymnasium time limit (20 s) |
 
     ## Version history
-    - v0: initial release.
+    - v0: initial release. Pre-release change, kept as v0 (nothing was published): reset seats the robot
+      with flat feet with a 0.1 s hold phase (``settle_time``), so their episodes start with loaded
+      feet; before, the first observation's F/T read 0 N and the soles seated in the first steps.
     """
 
     env_id = "geta/CylinderBalance-v0"

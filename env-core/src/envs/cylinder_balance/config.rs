@@ -54,6 +54,10 @@ pub const TORQUE_CONTACT: ContactSoftness = ContactSoftness {
     natural_frequency: 150.0,
     damping_ratio: 10.0,
 };
+/// Default hold phase of reset for flat feet (s), and the bound of the kwarg (see
+/// `CylinderBalanceConfig::settle_time`).
+pub const SETTLE_TIME: f64 = 0.1;
+pub const MAX_SETTLE_TIME: f64 = 1.0;
 pub const POSITION_SUBSTEPS: usize = 1;
 pub const POSITION_CONTACT: ContactSoftness = ContactSoftness::RAPIER_DEFAULT;
 
@@ -85,6 +89,10 @@ pub struct CylinderBalanceConfig {
     pub torque_limit_scale: f64,
     /// Uniform noise (rad) on the initial joint angles.
     pub reset_noise_scale: f64,
+    /// Hold phase of reset (s): the robot is held at its reset pose on the locked cylinder, so the
+    /// episode starts seated, with loaded feet (see the env's `settle` module); 0 for none, `None`
+    /// for the feet's default ([`SETTLE_TIME`] flat, 0 geta).
+    pub settle_time: Option<f64>,
     /// Termination: pelvis tilt from vertical (rad), pelvis drop below its initial height (m),
     /// cylinder travel from its start (m), time a foot may lose the cylinder (s).
     pub fall_angle: f64,
@@ -114,6 +122,7 @@ impl Default for CylinderBalanceConfig {
             observe: Observe::Sensors,
             torque_limit_scale: 1.0,
             reset_noise_scale: 0.005,
+            settle_time: None,
             fall_angle: 0.8,
             fall_height: 0.3,
             max_cylinder_travel: 1.5,
@@ -130,6 +139,14 @@ impl CylinderBalanceConfig {
         self.substeps.unwrap_or(match self.control {
             Control::Torque => TORQUE_SUBSTEPS,
             Control::Position => POSITION_SUBSTEPS,
+        })
+    }
+
+    /// Hold phase of reset (s).
+    pub fn settle_time(&self) -> f64 {
+        self.settle_time.unwrap_or(match self.feet {
+            Feet::Flat => SETTLE_TIME,
+            Feet::Geta => 0.0,
         })
     }
 
@@ -186,6 +203,7 @@ impl Configure for CylinderBalanceConfig {
         "observe",
         "torque_limit_scale",
         "reset_noise_scale",
+        "settle_time",
         "fall_angle",
         "fall_height",
         "max_cylinder_travel",
@@ -270,6 +288,7 @@ impl Configure for CylinderBalanceConfig {
             }
             "torque_limit_scale" => self.torque_limit_scale = value.as_f64(key)?,
             "reset_noise_scale" => self.reset_noise_scale = value.as_f64(key)?,
+            "settle_time" => self.settle_time = Some(value.as_f64(key)?),
             "fall_angle" => self.fall_angle = value.as_f64(key)?,
             "fall_height" => self.fall_height = value.as_f64(key)?,
             "max_cylinder_travel" => self.max_cylinder_travel = value.as_f64(key)?,
@@ -301,6 +320,18 @@ impl Configure for CylinderBalanceConfig {
         require_positive("contact_damping_ratio", contact.damping_ratio)?;
         require_positive("torque_limit_scale", self.torque_limit_scale)?;
         require_non_negative("reset_noise_scale", self.reset_noise_scale)?;
+        let settle = self.settle_time();
+        require_non_negative("settle_time", settle)?;
+        if settle > MAX_SETTLE_TIME {
+            return Err(EnvError::config(
+                "settle_time",
+                format!(
+                    "must be in [0, {MAX_SETTLE_TIME}] s (the hold is not statically stable \
+                     for long), got {}",
+                    settle
+                ),
+            ));
+        }
         require_positive("fall_angle", self.fall_angle)?;
         require_positive("fall_height", self.fall_height)?;
         require_positive("max_cylinder_travel", self.max_cylinder_travel)?;

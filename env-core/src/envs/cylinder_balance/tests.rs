@@ -571,6 +571,8 @@ fn bad_kwargs_name_the_parameter() {
             ConfigValue::Float(0.0),
             "torque_limit_scale",
         ),
+        ("settle_time", ConfigValue::Float(-0.1), "settle_time"),
+        ("settle_time", ConfigValue::Float(5.0), "settle_time"),
         ("no_such_kwarg", ConfigValue::Float(0.0), "no_such_kwarg"),
     ];
     for (k, v, name) in cases {
@@ -708,5 +710,65 @@ fn the_robot_starts_resting_on_the_cylinder_without_a_kick() {
         eprintln!("{feet}: peak foot normal force {peak:.0} N (weight {weight:.0} N), {lost} steps without contact");
         assert!(peak < 1.5 * weight, "{feet}: {peak} N");
         assert!(lost <= 1, "{feet}: {lost} steps off the cylinder");
+    }
+}
+
+/// The unloaded start (issue 4): reset built the robot resting on the cylinder but with no contact
+/// solved, so the first observation's ankle F/T read 0 N and the soles seated under the
+/// controller (flat seeds 11 and 15 fell in the first 0.11 s). Reset now holds the robot on the
+/// locked cylinder for `settle_time`: the first observation carries the static contact force (the
+/// F/T vertical sum is the robot's weight) at the reset joint angles, with the robot still. Geta
+/// feet are not seated by default (see the `settle` module).
+#[test]
+fn the_episode_starts_seated_with_the_feet_carrying_the_weight() {
+    for (feet, settle) in [("flat", None), ("flat", Some(0.0)), ("geta", None)] {
+        let mut pairs = vec![("feet", ConfigValue::Str(feet.into()))];
+        if let Some(t) = settle {
+            pairs.push(("settle_time", ConfigValue::Float(t)));
+        }
+        let mut env = CylinderBalance::from_kwargs(&kw(&pairs)).unwrap();
+        env.reset(Some(11)).unwrap();
+        let weight = env.humanoid.mass() * 9.81;
+        let r = env.readings();
+        let support: f64 = env
+            .feet_links
+            .iter()
+            .zip(&r.ankle_wrench)
+            .map(|(&link, f)| {
+                let rot = env.humanoid.link_pose(&env.world, link).rotation;
+                (rot * Vector::new(f[0], f[1], f[2])).z
+            })
+            .sum();
+        let (q, v) = env.robot_state();
+        let sag = q[crate::model::BASE_NQ..]
+            .iter()
+            .zip(&env.q0[crate::model::BASE_NQ..])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let speed = v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        let roll = env.cylinder().angvel().y;
+        eprintln!(
+            "{feet} settle {settle:?}: F/T vertical sum {support:.1} N (weight {weight:.1}), \
+             joints {sag:.4} rad from the noise-free pose, max |v| {speed:.4}, roll rate {roll:.2e}"
+        );
+        assert_eq!(env.time(), 0.0);
+        if settle == Some(0.0) || feet == "geta" {
+            assert!(
+                support.abs() < 1e-9,
+                "{feet}: unseated start read {support} N"
+            );
+            continue;
+        }
+        assert!(
+            (support - weight).abs() < 0.02 * weight,
+            "{feet}: {support} N vs weight {weight} N"
+        );
+        // Within the reset noise (0.005 rad) plus the hold's sag.
+        assert!(sag < 0.01, "{feet}: joints moved {sag} rad");
+        assert!(speed < 0.05, "{feet}: still moving at {speed}");
+        assert!(
+            roll.abs() < 1e-3,
+            "{feet}: cylinder rolling at {roll} rad/s"
+        );
     }
 }
