@@ -20,9 +20,14 @@ use env_core::model::humanoid::Feet;
 /// Index of the cylinder's orientation quaternion (x, y, z, w) in the privileged observation.
 const CYLINDER_QUAT: usize = 81;
 /// The flat sole's largest roll on the cylinder the fixed loop may show: before the fix it passed
-/// 0.25 rad at 0.08 s and kept rocking until the fall; after it, seed 1 rocks to 0.16 rad in the
-/// first 0.15 s (the start from reset noise) and settles.
+/// 0.25 rad at 0.08 s and kept rocking until the fall; after it, seed 1 rocked to 0.16 rad in the
+/// first 0.15 s (the unseated start from reset noise) and settled; on the seated start it reaches
+/// 0.166 rad in 3 s, through its push at 1 s.
 const MAX_FLAT_SOLE_PITCH: f64 = 0.25;
+/// The same in the first 0.5 s of a seated start, before any push: seed 11 rocks to 0.037 rad
+/// seated, and passed 0.15 rad within 0.15 s unseated (see
+/// `flat_feet_start_seated_and_hold_where_the_unloaded_start_fell`).
+const MAX_SEATED_SOLE_PITCH: f64 = 0.06;
 
 /// Runs one seeded episode of `seconds` with a push at 1 s; returns (survived, seconds run, the
 /// largest |roll| of the left sole relative to the cylinder, the sole pitch minus the cylinder roll,
@@ -45,6 +50,7 @@ fn run(
         seconds,
         seed,
         config,
+        &[],
     )
 }
 
@@ -58,6 +64,7 @@ fn run_pushed_at(
     seconds: f64,
     seed: u64,
     config: FullBodyConfig,
+    env_kwargs: &[(&str, ConfigValue)],
 ) -> (bool, f64, f64) {
     let (feet_name, control_name) = (
         if feet == Feet::Flat { "flat" } else { "geta" },
@@ -79,6 +86,7 @@ fn run_pushed_at(
     if let Some(t) = push_time {
         kwargs.push(("push_time".into(), ConfigValue::Float(t)));
     }
+    kwargs.extend(env_kwargs.iter().map(|(k, v)| (k.to_string(), v.clone())));
     let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
     let mut c = FullBodyBalance::for_env(feet, 0.254, 157.0, control, observe, 1, config).unwrap();
     env.reset(Some(seed)).unwrap();
@@ -246,6 +254,7 @@ fn geta_torque_loop_weights_hold_a_push_the_foundation_weights_do_not() {
             3.0,
             31,
             config,
+            &[],
         )
     };
     let (survived, t, _) = episode(FullBodyConfig::default());
@@ -257,4 +266,45 @@ fn geta_torque_loop_weights_hold_a_push_the_foundation_weights_do_not() {
     };
     let (survived, t, _) = episode(foundation);
     assert!(!survived, "foundation weights: survived {t:.2} s");
+}
+
+/// The unloaded start (issue 4): reset left the feet unseated and the first observation without
+/// contact force, so the loop started from a COP of 0 N and the reset noise's ~16 N m ankle torque;
+/// on seed 11 the sole rolled forward and back past 0.15 rad on the cylinder, the feet unloaded
+/// and the robot fell 0.11 s in, 1.7 s before its push. Reset's hold phase (`settle_time`) seats the
+/// robot first: seed 11 then stands, rocks its soles by less than `MAX_SEATED_SOLE_PITCH` before
+/// the push and holds the 20 N push at 1.82 s.
+#[test]
+fn flat_feet_start_seated_and_hold_where_the_unloaded_start_fell() {
+    let episode = |seconds, kwargs: &[(&str, ConfigValue)]| {
+        run_pushed_at(
+            Feet::Flat,
+            Control::Torque,
+            ObserveMode::Sensors,
+            20.0,
+            None,
+            seconds,
+            11,
+            FullBodyConfig::default(),
+            kwargs,
+        )
+    };
+    let (survived, t, pitch) = episode(0.5, &[("settle_time", ConfigValue::Float(0.0))]);
+    eprintln!("unseated: survived {survived}, {t:.2} s, max sole pitch {pitch:.3} rad");
+    assert!(!survived, "the unseated start held {t:.2} s");
+    let (_, _, start_pitch) = episode(0.5, &[]);
+    let (survived, t, pitch) = episode(2.5, &[]);
+    eprintln!(
+        "seated: survived {survived}, {t:.2} s, max sole pitch {start_pitch:.3} rad in the \
+         first 0.5 s, {pitch:.3} rad through the push"
+    );
+    assert!(survived, "seated: fell after {t:.2} s");
+    assert!(
+        start_pitch < MAX_SEATED_SOLE_PITCH,
+        "seated: the sole rocked to {start_pitch:.3} rad before the push"
+    );
+    assert!(
+        pitch < MAX_FLAT_SOLE_PITCH,
+        "seated: the sole rocked to {pitch:.3} rad"
+    );
 }
