@@ -218,7 +218,10 @@ def main() -> None:
         lines += ["## The issue's must-shows", ""] + must_shows(args.seeds, args.threads) + [""]
     args.out.mkdir(parents=True, exist_ok=True)
     plot(forces, rates, args.episodes, args.out / "full_body_push.png")
-    (args.out / "full_body_push.md").write_text("\n".join(lines))
+    report = args.out / "full_body_push.md"
+    # The hand-written "## Notes" sections record diagnoses no run reproduces: keep them.
+    notes = report.read_text().partition("\n## Notes")[2] if report.exists() else ""
+    report.write_text("\n".join(lines) + ("\n## Notes" + notes if notes else ""))
     print("\n".join(lines))
 
 
