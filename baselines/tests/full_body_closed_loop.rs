@@ -239,6 +239,35 @@ fn geta_feet_stay_up_8_s_under_position_control() {
     }
 }
 
+/// Flat feet's own position PID (`FullBodyConfig::pid_sagittal_flat`): at the geta gains (R =
+/// 0.64, K_p = 0.5, K_i = 40) a ~1.5 Hz sway of the body and the cylinder grew from the start and
+/// every flat episode fell at 3-7 s, pushed or not; the flat gains hold through the 20 N push.
+#[test]
+fn flat_feet_stay_up_under_position_control_where_the_geta_gains_fell() {
+    let episode = |seed, config| {
+        run(
+            Feet::Flat,
+            Control::Position,
+            ObserveMode::Sensors,
+            20.0,
+            8.0,
+            seed,
+            config,
+        )
+    };
+    let defaults = FullBodyConfig::default();
+    let geta_gains = FullBodyConfig {
+        pid_sagittal_flat: defaults.pid_sagittal,
+        ..defaults.clone()
+    };
+    for seed in [0, 1] {
+        let (survived, t, _) = episode(seed, defaults.clone());
+        assert!(survived, "seed {seed}: fell after {t:.2} s");
+        let (survived, t, _) = episode(seed, geta_gains.clone());
+        assert!(!survived, "seed {seed}, geta gains: survived {t:.2} s");
+    }
+}
+
 /// The geta loop's weights under torque control (`FullBodyConfig::geta_torque_r`,
 /// `geta_torque_q_roll_rate`): with the foundation's R = 1e-3 and Q = I, seed 31's 40 N push at
 /// 0.92 s rolled the cylinder 0.24 m and both feet left it at 2.16 s; the defaults hold it.

@@ -239,7 +239,8 @@ fn config_keys_set_their_field_and_unknown_ones_list_the_known() {
     assert_eq!(c.geta_torque_r, 22.0);
     assert_eq!(c.geta_torque_q_roll_rate, 23.0);
     assert_eq!(c.cop_margin, 25.0);
-    assert_eq!(c.pid_lateral.r, 33.0);
+    assert_eq!(c.pid_sagittal_flat.r, 33.0);
+    assert_eq!(c.pid_lateral.r, 37.0);
     let err = c.set("w_posture", 1.0).unwrap_err().to_string();
     assert!(
         err.contains("w_posture") && err.contains("kp_joint"),

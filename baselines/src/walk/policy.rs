@@ -143,7 +143,7 @@ impl StaticWalk {
             obs: Observation::default(),
             walk: None,
             pid: [
-                PositionMapping::new(config.pid_sagittal, config.dt),
+                PositionMapping::new(config.pid_sagittal_for(geometry.feet), config.dt),
                 PositionMapping::new(config.pid_lateral, config.dt),
             ],
             double: true,

@@ -3,6 +3,7 @@
 
 use super::mapping::{MappingWeights, CONTACT_ROWS, CYLINDER_NV, WRENCH_UNKNOWNS};
 use crate::control::ControlError;
+use env_core::model::humanoid::Feet;
 use env_core::model::BASE_NV;
 
 /// The PID of the position mapping (2.30): u = (x_d − x_0) + K_p e + K_i ∫e + K_d ė, and the foot
@@ -76,15 +77,27 @@ pub struct FullBodyConfig {
     /// the closed-form mapping has no inequalities, so a desired COP past the tooth edge tips the
     /// foot on the cylinder, which the geta model (feet rigid on the cylinder) cannot see.
     pub cop_margin: f64,
-    /// Sagittal and lateral PIDs of the position mapping. Sagittal: R = 0.64 m/rad is the env's
-    /// static COP shift per radian of both ankle servos (2 · 500 N·m/rad / 637.6 N of weight), and
-    /// K_i = 40 s⁻¹ removes the COP lag that otherwise lets the geta loop drift off. With too little
-    /// K_i the cylinder and the pelvis rock with a ~5 s period and growing amplitude until the
-    /// robot falls. Measured on CylinderBalance-v0 (geta, 40 N x 100 ms at a random time, 20 seeds
-    /// of 20 s): K_i = 20 held 16/20 before the rapier root frame fix (688e9ab) and 9/20 after it
-    /// (falls at 6-8 s), K_i = 40 and 60 held 20/20; K_i = 10 fell on 8 of 8 seeds in 3-5 s.
+    /// Sagittal and lateral PIDs of the position mapping, the sagittal one per feet. The env's
+    /// ankle servos (5 × 100 N·m/rad each) shift the static COP by 1000 N·m/rad / 637.6 N =
+    /// 1.57 m/rad of both ankles' rotation; the loops run faster than that static inverse.
+    /// Geta feet: R = 0.64 m/rad (2.45 × the static gain), and K_i = 40 s⁻¹ removes the COP lag
+    /// that otherwise lets the geta loop drift off. With too little K_i the cylinder and the
+    /// pelvis rock with a ~5 s period and growing amplitude until the robot falls. Measured on
+    /// CylinderBalance-v0 (geta, 40 N x 100 ms at a random time, 20 seeds of 20 s): K_i = 20 held
+    /// 16/20 before the rapier root frame fix (688e9ab) and 9/20 after it (falls at 6-8 s), K_i =
+    /// 40 and 60 held 20/20; K_i = 10 fell on 8 of 8 seeds in 3-5 s. The flat gains below fail on
+    /// geta (0/40).
+    /// Flat feet: R = 0.16 m/rad, K_p = 1, K_i = 120 s⁻¹ (9.8 × the static gain: a flat sole rocks
+    /// on the cylinder under ankle torque, so its COP follows the servos less than a geta tooth).
+    /// At the geta gains a ~1.5 Hz sway of the body and the cylinder grows from the start and the
+    /// robot falls at 3-7 s, with or without a push (0/100, 20 N x 100 ms, 20 s). Screens (flat,
+    /// 20 N, 20 s): R = 0.32 11/20, 0.24 14/20, 0.16 17/20, 0.1 18/20 at K_i = 40; K_i = 80 or
+    /// 120 and K_p = 0.5 or 1 at R = 0.1-0.32 11-20/20; over seeds 0-99 R = 0.16, K_p = 1, K_i =
+    /// 120 held 90/100, R = 0.2 90, R = 0.1 with K_p = 0.5 89. A ~0.04 rad/s sway of the cylinder
+    /// remains (it does not settle), and the falls come from it at 12-20 s.
     /// Lateral: the print's form with our K_p.
     pub pid_sagittal: PidGains,
+    pub pid_sagittal_flat: PidGains,
     pub pid_lateral: PidGains,
     /// The sensor noise the estimator assumes, in units of the env's `sensor_noise` (the levels of
     /// `env_core::sensors::SensorNoise::typical`): it sets the IMU fusion gain (`super::imu`) and
@@ -135,6 +148,12 @@ impl Default for FullBodyConfig {
                 kd: 0.0,
                 r: 0.64,
             },
+            pid_sagittal_flat: PidGains {
+                kp: 1.0,
+                ki: 120.0,
+                kd: 0.0,
+                r: 0.16,
+            },
             pid_lateral: PidGains {
                 kp: 0.5,
                 ki: 0.0,
@@ -149,8 +168,16 @@ impl Default for FullBodyConfig {
 }
 
 impl FullBodyConfig {
+    /// The sagittal PID of the position mapping for these feet.
+    pub fn pid_sagittal_for(&self, feet: Feet) -> PidGains {
+        match feet {
+            Feet::Flat => self.pid_sagittal_flat,
+            Feet::Geta => self.pid_sagittal,
+        }
+    }
+
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 36] = [
+    pub const FIELDS: [&'static str; 40] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -180,6 +207,10 @@ impl FullBodyConfig {
         "pid_sagittal_ki",
         "pid_sagittal_kd",
         "pid_sagittal_r",
+        "pid_sagittal_flat_kp",
+        "pid_sagittal_flat_ki",
+        "pid_sagittal_flat_kd",
+        "pid_sagittal_flat_r",
         "pid_lateral_kp",
         "pid_lateral_ki",
         "pid_lateral_kd",
@@ -222,6 +253,10 @@ impl FullBodyConfig {
             "pid_sagittal_ki" => &mut self.pid_sagittal.ki,
             "pid_sagittal_kd" => &mut self.pid_sagittal.kd,
             "pid_sagittal_r" => &mut self.pid_sagittal.r,
+            "pid_sagittal_flat_kp" => &mut self.pid_sagittal_flat.kp,
+            "pid_sagittal_flat_ki" => &mut self.pid_sagittal_flat.ki,
+            "pid_sagittal_flat_kd" => &mut self.pid_sagittal_flat.kd,
+            "pid_sagittal_flat_r" => &mut self.pid_sagittal_flat.r,
             "pid_lateral_kp" => &mut self.pid_lateral.kp,
             "pid_lateral_ki" => &mut self.pid_lateral.ki,
             "pid_lateral_kd" => &mut self.pid_lateral.kd,
@@ -270,12 +305,15 @@ impl FullBodyConfig {
             ("w_moment", self.w_moment),
             ("min_normal_force", self.min_normal_force),
             ("geta_torque_q_roll_rate", self.geta_torque_q_roll_rate),
-            ("pid_sagittal.kp", self.pid_sagittal.kp),
-            ("pid_sagittal.ki", self.pid_sagittal.ki),
-            ("pid_sagittal.kd", self.pid_sagittal.kd),
-            ("pid_lateral.kp", self.pid_lateral.kp),
-            ("pid_lateral.ki", self.pid_lateral.ki),
-            ("pid_lateral.kd", self.pid_lateral.kd),
+            ("pid_sagittal_kp", self.pid_sagittal.kp),
+            ("pid_sagittal_ki", self.pid_sagittal.ki),
+            ("pid_sagittal_kd", self.pid_sagittal.kd),
+            ("pid_sagittal_flat_kp", self.pid_sagittal_flat.kp),
+            ("pid_sagittal_flat_ki", self.pid_sagittal_flat.ki),
+            ("pid_sagittal_flat_kd", self.pid_sagittal_flat.kd),
+            ("pid_lateral_kp", self.pid_lateral.kp),
+            ("pid_lateral_ki", self.pid_lateral.ki),
+            ("pid_lateral_kd", self.pid_lateral.kd),
             ("sensor_noise", self.sensor_noise),
             ("start_pitch_std", self.start_pitch_std),
         ];
@@ -295,8 +333,9 @@ impl FullBodyConfig {
             ("flat_r_o", self.flat_r_o),
             ("geta_torque_r", self.geta_torque_r),
             ("pitch_bias_time", self.pitch_bias_time),
-            ("pid_sagittal.r", self.pid_sagittal.r),
-            ("pid_lateral.r", self.pid_lateral.r),
+            ("pid_sagittal_r", self.pid_sagittal.r),
+            ("pid_sagittal_flat_r", self.pid_sagittal_flat.r),
+            ("pid_lateral_r", self.pid_lateral.r),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(ControlError::InvalidValue {

@@ -168,7 +168,7 @@ impl FullBodyBalance {
             q_ref: vec![0.0; nj],
             base_ref: Rotation3::identity(),
             pid: [
-                PositionMapping::new(config.pid_sagittal, config.dt),
+                PositionMapping::new(config.pid_sagittal_for(geometry.feet), config.dt),
                 PositionMapping::new(config.pid_lateral, config.dt),
             ],
             cop_des: Vector3::zeros(),
