@@ -268,6 +268,37 @@ fn flat_feet_stay_up_under_position_control_where_the_geta_gains_fell() {
     }
 }
 
+/// The position loop's start transient (`FullBodyConfig::pid_feedforward_ramp`): the reset noise
+/// put the first desired COP 2 cm off the measured one, the full feedforward turned it into ~0.03
+/// rad of ankle pitch at once, and the cylinder rocking it started made seeds 12 and 19 fall
+/// 3.9 s and 3.5 s in, after their 40 N push. The feedforward ramped in over 2 s holds both.
+#[test]
+fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
+    let episode = |seed, config| {
+        run_pushed_at(
+            Feet::Geta,
+            Control::Position,
+            ObserveMode::Sensors,
+            40.0,
+            None,
+            5.0,
+            seed,
+            config,
+            &[],
+        )
+    };
+    let at_once = FullBodyConfig {
+        pid_feedforward_ramp: 0.0,
+        ..FullBodyConfig::default()
+    };
+    for seed in [12, 19] {
+        let (survived, t, _) = episode(seed, FullBodyConfig::default());
+        assert!(survived, "seed {seed}: fell after {t:.2} s");
+        let (survived, t, _) = episode(seed, at_once.clone());
+        assert!(!survived, "seed {seed}, no ramp: survived {t:.2} s");
+    }
+}
+
 /// The geta loop's weights under torque control (`FullBodyConfig::geta_torque_r`,
 /// `geta_torque_q_roll_rate`): with the foundation's R = 1e-3 and Q = I, seed 31's 40 N push at
 /// 0.92 s rolled the cylinder 0.24 m and both feet left it at 2.16 s; the defaults hold it.

@@ -143,8 +143,12 @@ impl StaticWalk {
             obs: Observation::default(),
             walk: None,
             pid: [
-                PositionMapping::new(config.pid_sagittal_for(geometry.feet), config.dt),
-                PositionMapping::new(config.pid_lateral, config.dt),
+                PositionMapping::new(
+                    config.pid_sagittal_for(geometry.feet),
+                    config.dt,
+                    config.pid_feedforward_ramp,
+                ),
+                PositionMapping::new(config.pid_lateral, config.dt, config.pid_feedforward_ramp),
             ],
             double: true,
             time: 0.0,
@@ -403,9 +407,12 @@ impl StaticWalk {
         let y_des = st.frontal.frontal_desired_cop().unwrap_or(reference.com.y);
         let s_now = (est.cop - p0).dot(&t);
         let (lat_des, lat) = (y_des - p0.y, est.cop.y - p0.y);
-        if start || double != st.double {
+        if start {
             st.pid[0].reset(s_now);
             st.pid[1].reset(lat);
+        } else if double != st.double {
+            st.pid[0].rebase(s_now);
+            st.pid[1].rebase(lat);
         }
         st.double = double;
         let pitch = st.pid[0].rotation(s_des, s_now);

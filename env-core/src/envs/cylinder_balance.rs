@@ -25,12 +25,15 @@
 //!   push at a random time 6 / 150 Hz held 13/20, 8 / 150 Hz 14/20, 8 / 120 Hz 15/20; once the
 //!   robot started resting on the cylinder (no first-step kick, see [`Humanoid::build`]) 6 / 150 Hz
 //!   held 10/10 and 4 / 150 Hz 5/10 (6 s, 40 N at a random time). Stiffer
-//!   contacts need the substeps: stiffness alone at 1 substep made the loop worse. 6 substeps cost
-//!   3.3x the 1-substep step (3.0 vs 0.9 ms per geta env step, side by side in one Python run on
-//!   the loaded machine; rapier rebuilds the multibody mass matrix every substep).
+//!   contacts need the substeps: stiffness alone at 1 substep made the loop worse. On stock rapier
+//!   6 substeps cost 3.3x the 1-substep step (3.0 vs 0.9 ms per geta env step: it rebuilt the
+//!   multibody mass matrix every substep); with the vendored rapier and the mass matrix rebuilt
+//!   every 3 substeps (`MASS_MATRIX_INTERVAL`) about 2x (flat: 9.5 against 18.6 simulated s
+//!   per CPU s, evals/reports/step_profile.md).
 //! - **position: 1 substep, 30 Hz, damping ratio 10** (rapier's default for moving bodies). The PD
 //!   servos hold geta feet on these soft contacts (14/20 through a 40 N push over 6 s, 10/10 without
-//!   the first-step kick; 97/100 over 20 s with the position PID's K_i = 40, see `FullBodyConfig`)
+//!   the first-step kick; over 20 s, seeds 0-99, 87/100 at the position PID's defaults in
+//!   `FullBodyConfig`)
 //!   and not on the stiff ones (1/20 at 6 / 150 Hz, with the kick). Every contact at 60 Hz instead of
 //!   30 Hz did not help at K_i = 20 (9/20 over 20 s either way, falls earlier at 60 Hz).
 //!

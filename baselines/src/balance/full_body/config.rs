@@ -91,7 +91,7 @@ pub struct FullBodyConfig {
     /// on the cylinder under ankle torque, so its COP follows the servos less than a geta tooth).
     /// At the geta gains a ~1.5 Hz sway of the body and the cylinder grows from the start and the
     /// robot falls at 3-7 s, with or without a push (0/100, 20 N x 100 ms, 20 s). Screens (flat,
-    /// 20 N, 20 s): R = 0.32 11/20, 0.24 14/20, 0.16 17/20, 0.1 18/20 at K_i = 40; K_i = 80 or
+    /// 20 N, 20 s, no feedforward ramp): R = 0.32 11/20, 0.24 14/20, 0.16 17/20, 0.1 18/20 at K_i = 40; K_i = 80 or
     /// 120 and K_p = 0.5 or 1 at R = 0.1-0.32 11-20/20; over seeds 0-99 R = 0.16, K_p = 1, K_i =
     /// 120 held 90/100, R = 0.2 90, R = 0.1 with K_p = 0.5 89. A ~0.04 rad/s sway of the cylinder
     /// remains (it does not settle), and the falls come from it at 12-20 s.
@@ -99,6 +99,14 @@ pub struct FullBodyConfig {
     pub pid_sagittal: PidGains,
     pub pid_sagittal_flat: PidGains,
     pub pid_lateral: PidGains,
+    /// Seconds over which both PIDs' feedforward (x_d − x⁰) ramps in at an episode's start. The
+    /// joint reset noise (0.005 rad) makes the first desired COP 2 cm off the measured one, and the
+    /// full feedforward turned that into ~0.03 rad of ankle pitch at once, which set the cylinder
+    /// rocking before the push (with `reset_noise_scale=0` geta held 60/60). Measured (40 N geta /
+    /// 20 N flat x 100 ms at a random time in [0.5, 2) s, 20 s, seeds 0-99): 0 s geta 61/100, flat
+    /// 90/100; 2 s geta 87/100, flat 94/100; seeds 0-39 geta 27 (0 s), 27 (0.1), 28 (0.3), 32 (1),
+    /// 35 (2), 34 (3), 35 (5) of 40.
+    pub pid_feedforward_ramp: f64,
     /// The sensor noise the estimator assumes, in units of the env's `sensor_noise` (the levels of
     /// `env_core::sensors::SensorNoise::typical`): it sets the IMU fusion gain (`super::imu`) and
     /// turns on the pitch-bias state (`super::pitch_bias`). 0 (the default) takes the orientation
@@ -160,6 +168,7 @@ impl Default for FullBodyConfig {
                 kd: 0.0,
                 r: 1.0,
             },
+            pid_feedforward_ramp: 2.0,
             sensor_noise: 0.0,
             pitch_bias_time: 1.0,
             start_pitch_std: 0.0025,
@@ -177,7 +186,7 @@ impl FullBodyConfig {
     }
 
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 40] = [
+    pub const FIELDS: [&'static str; 41] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -215,6 +224,7 @@ impl FullBodyConfig {
         "pid_lateral_ki",
         "pid_lateral_kd",
         "pid_lateral_r",
+        "pid_feedforward_ramp",
         "sensor_noise",
         "pitch_bias_time",
         "start_pitch_std",
@@ -261,6 +271,7 @@ impl FullBodyConfig {
             "pid_lateral_ki" => &mut self.pid_lateral.ki,
             "pid_lateral_kd" => &mut self.pid_lateral.kd,
             "pid_lateral_r" => &mut self.pid_lateral.r,
+            "pid_feedforward_ramp" => &mut self.pid_feedforward_ramp,
             "sensor_noise" => &mut self.sensor_noise,
             "pitch_bias_time" => &mut self.pitch_bias_time,
             "start_pitch_std" => &mut self.start_pitch_std,
@@ -314,6 +325,7 @@ impl FullBodyConfig {
             ("pid_lateral_kp", self.pid_lateral.kp),
             ("pid_lateral_ki", self.pid_lateral.ki),
             ("pid_lateral_kd", self.pid_lateral.kd),
+            ("pid_feedforward_ramp", self.pid_feedforward_ramp),
             ("sensor_noise", self.sensor_noise),
             ("start_pitch_std", self.start_pitch_std),
         ];

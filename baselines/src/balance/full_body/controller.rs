@@ -168,8 +168,12 @@ impl FullBodyBalance {
             q_ref: vec![0.0; nj],
             base_ref: Rotation3::identity(),
             pid: [
-                PositionMapping::new(config.pid_sagittal_for(geometry.feet), config.dt),
-                PositionMapping::new(config.pid_lateral, config.dt),
+                PositionMapping::new(
+                    config.pid_sagittal_for(geometry.feet),
+                    config.dt,
+                    config.pid_feedforward_ramp,
+                ),
+                PositionMapping::new(config.pid_lateral, config.dt, config.pid_feedforward_ramp),
             ],
             cop_des: Vector3::zeros(),
         };
