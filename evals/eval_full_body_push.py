@@ -194,6 +194,10 @@ def main() -> None:
     parser.add_argument("--skip-must-shows", action="store_true")
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "reports")
     args = parser.parse_args()
+    try:
+        import matplotlib  # noqa: F401  (the plot comes last: fail before the runs, not after)
+    except ImportError:
+        parser.error("the plot needs matplotlib: pip install 'geta[bench]' (or matplotlib)")
     forces = [float(f) for f in args.forces.split(",")]
 
     print("sweep", flush=True)
