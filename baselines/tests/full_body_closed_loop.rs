@@ -270,8 +270,9 @@ fn flat_feet_stay_up_under_position_control_where_the_geta_gains_fell() {
 
 /// The position loop's start transient (`FullBodyConfig::pid_feedforward_ramp`): the reset noise
 /// put the first desired COP 2 cm off the measured one, the full feedforward turned it into ~0.03
-/// rad of ankle pitch at once, and the cylinder rocking it started made seeds 12 and 19 fall
-/// 3.9 s and 3.5 s in, after their 40 N push. The feedforward ramped in over 2 s holds both.
+/// rad of ankle pitch at once, and the cylinder rocking it started made seeds 33 and 42 fall
+/// 2.7 s and 2.6 s in, after their 40 N push (12 and 19 at the former `cop_margin` 0.8). The
+/// feedforward ramped in over 2 s holds both.
 #[test]
 fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
     let episode = |seed, config| {
@@ -291,7 +292,7 @@ fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
         pid_feedforward_ramp: 0.0,
         ..FullBodyConfig::default()
     };
-    for seed in [12, 19] {
+    for seed in [33, 42] {
         let (survived, t, _) = episode(seed, FullBodyConfig::default());
         assert!(survived, "seed {seed}: fell after {t:.2} s");
         let (survived, t, _) = episode(seed, at_once.clone());
@@ -299,11 +300,44 @@ fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
     }
 }
 
-/// The geta loop's weights under torque control (`FullBodyConfig::geta_torque_r`,
-/// `geta_torque_q_roll_rate`): with the foundation's R = 1e-3 and Q = I, seed 31's 40 N push at
-/// 0.92 s rolled the cylinder 0.24 m and both feet left it at 2.16 s; the defaults hold it.
+/// The support the COP may use (`FullBodyConfig::cop_margin`): its torque limit comes from the
+/// controller's model mass, so with the simulated robot 10% heavier a margin of 0.8 withheld
+/// support the push needed, and seeds 2 and 3 fell 2.9 s and 3.2 s in after their 40 N push
+/// (8/20 over seeds 0-19); up to the edge (1, the default) they hold (20/20).
 #[test]
-fn geta_torque_loop_weights_hold_a_push_the_foundation_weights_do_not() {
+fn a_heavier_robot_holds_the_geta_push_with_the_cop_up_to_the_support_edge() {
+    let episode = |seed, config| {
+        run_pushed_at(
+            Feet::Geta,
+            Control::Torque,
+            ObserveMode::Sensors,
+            40.0,
+            None,
+            4.0,
+            seed,
+            config,
+            &[("mass_scale", ConfigValue::Float(1.1))],
+        )
+    };
+    let tight = FullBodyConfig {
+        cop_margin: 0.8,
+        ..FullBodyConfig::default()
+    };
+    for seed in [2, 3] {
+        let (survived, t, _) = episode(seed, FullBodyConfig::default());
+        assert!(survived, "seed {seed}: fell after {t:.2} s");
+        let (survived, t, _) = episode(seed, tight.clone());
+        assert!(!survived, "seed {seed}, margin 0.8: survived {t:.2} s");
+    }
+}
+
+/// The geta loop under torque control as it was first tuned: with the foundation's R = 1e-3 and
+/// Q = I and the desired COP kept within 80% of the support (`cop_margin` 0.8), seed 31's 40 N
+/// push at 0.92 s rolled the cylinder 0.24 m and both feet left it at 2.16 s; the defaults
+/// (`FullBodyConfig::geta_torque_r`, `geta_torque_q_roll_rate`, `cop_margin` 1) hold it. At
+/// `cop_margin` 1 the foundation weights hold it too (seeds 0-59 over 6 s: 60/60).
+#[test]
+fn geta_torque_defaults_hold_a_push_the_first_tuning_did_not() {
     let episode = |config| {
         run_pushed_at(
             Feet::Geta,
@@ -319,13 +353,14 @@ fn geta_torque_loop_weights_hold_a_push_the_foundation_weights_do_not() {
     };
     let (survived, t, _) = episode(FullBodyConfig::default());
     assert!(survived, "defaults: fell after {t:.2} s");
-    let foundation = FullBodyConfig {
+    let first_tuning = FullBodyConfig {
         geta_torque_r: 1e-3,
         geta_torque_q_roll_rate: 1.0,
+        cop_margin: 0.8,
         ..FullBodyConfig::default()
     };
-    let (survived, t, _) = episode(foundation);
-    assert!(!survived, "foundation weights: survived {t:.2} s");
+    let (survived, t, _) = episode(first_tuning);
+    assert!(!survived, "first tuning: survived {t:.2} s");
 }
 
 /// The unloaded start (issue 4): reset left the feet unseated and the first observation without

@@ -75,7 +75,14 @@ pub struct FullBodyConfig {
     /// The fraction of the sole's support (`HumanoidGeometry::support`) the desired COP may use,
     /// and with it the sagittal loop's ankle-torque limit m g · cop_margin · (support half-width):
     /// the closed-form mapping has no inequalities, so a desired COP past the tooth edge tips the
-    /// foot on the cylinder, which the geta model (feet rigid on the cylinder) cannot see.
+    /// foot on the cylinder, which the geta model (feet rigid on the cylinder) cannot see. 1: up to
+    /// the edge. The limit uses the controller's model mass, so a heavier robot has support to
+    /// spare that a margin below 1 withholds. Measured (100 ms push at a random time, 20 s): at 0.8
+    /// (the former default) geta torque with the robot 10% heavier (`mass_scale=1.1`, 40 N, seeds
+    /// 0-19) held 8/20, at 0.9 16/20, 0.95 18/20 (8 s), 1 20/20; at 1, seeds 0-99, geta torque
+    /// 40 N 100/100 (as at 0.8), flat torque 20 N 100/100 (as), geta position 40 N 99/100 (87 at
+    /// 0.8), flat position 20 N 93/100 (94); geta with sensor noise, no push, seeds 0-9: 7/10 at
+    /// either.
     pub cop_margin: f64,
     /// Sagittal and lateral PIDs of the position mapping, the sagittal one per feet. The env's
     /// ankle servos (5 × 100 N·m/rad each) shift the static COP by 1000 N·m/rad / 637.6 N =
@@ -149,7 +156,7 @@ impl Default for FullBodyConfig {
             geta_torque_r: 3e-5,
             geta_torque_q_roll_rate: 10.0,
             min_normal_force: 20.0,
-            cop_margin: 0.8,
+            cop_margin: 1.0,
             pid_sagittal: PidGains {
                 kp: 0.5,
                 ki: 40.0,
