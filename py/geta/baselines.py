@@ -319,7 +319,8 @@ class FullBodyBalance:
         config: overrides of ``FullBodyConfig::default()`` by field name (gains ``kp_joint``,
             ``kd_joint``, weights ``w_cop_sagittal``, ``w_contact``, ..., the position mapping's
             PIDs ``pid_sagittal_kp``, ... (geta feet), ``pid_sagittal_flat_kp``, ... (flat feet) and
-            ``pid_lateral_kp``, ..., control period ``dt``); an unknown key is a ``ValueError`` that lists the known ones.
+            ``pid_lateral_kp``, ..., control period ``dt``); an unknown key is a ``ValueError``
+            that lists the known ones.
             ``sensor_noise``, the noise the estimator assumes, defaults to the env's own
             ``sensor_noise`` kwarg: its IMU fusion and pitch-bias estimate run only on noisy sensors.
     """
