@@ -239,6 +239,21 @@ fn geta_feet_stay_up_8_s_under_position_control() {
     }
 }
 
+/// Each seed's episode survives under the defaults and falls under `other` (`what` names it).
+fn assert_defaults_hold_where(
+    other: &FullBodyConfig,
+    what: &str,
+    seeds: &[u64],
+    episode: impl Fn(u64, FullBodyConfig) -> (bool, f64, f64),
+) {
+    for &seed in seeds {
+        let (survived, t, _) = episode(seed, FullBodyConfig::default());
+        assert!(survived, "seed {seed}: fell after {t:.2} s");
+        let (survived, t, _) = episode(seed, other.clone());
+        assert!(!survived, "seed {seed}, {what}: survived {t:.2} s");
+    }
+}
+
 /// Flat feet's own position PID (`FullBodyConfig::pid_sagittal_flat`): at the geta gains (R =
 /// 0.64, K_p = 0.5, K_i = 40) a ~1.5 Hz sway of the body and the cylinder grew from the start and
 /// every flat episode fell at 3-7 s, pushed or not; the flat gains hold through the 20 N push.
@@ -258,14 +273,9 @@ fn flat_feet_stay_up_under_position_control_where_the_geta_gains_fell() {
     let defaults = FullBodyConfig::default();
     let geta_gains = FullBodyConfig {
         pid_sagittal_flat: defaults.pid_sagittal,
-        ..defaults.clone()
+        ..defaults
     };
-    for seed in [0, 1] {
-        let (survived, t, _) = episode(seed, defaults.clone());
-        assert!(survived, "seed {seed}: fell after {t:.2} s");
-        let (survived, t, _) = episode(seed, geta_gains.clone());
-        assert!(!survived, "seed {seed}, geta gains: survived {t:.2} s");
-    }
+    assert_defaults_hold_where(&geta_gains, "geta gains", &[0, 1], episode);
 }
 
 /// The position loop's start transient (`FullBodyConfig::pid_feedforward_ramp`): the reset noise
@@ -292,12 +302,7 @@ fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
         pid_feedforward_ramp: 0.0,
         ..FullBodyConfig::default()
     };
-    for seed in [33, 42] {
-        let (survived, t, _) = episode(seed, FullBodyConfig::default());
-        assert!(survived, "seed {seed}: fell after {t:.2} s");
-        let (survived, t, _) = episode(seed, at_once.clone());
-        assert!(!survived, "seed {seed}, no ramp: survived {t:.2} s");
-    }
+    assert_defaults_hold_where(&at_once, "no ramp", &[33, 42], episode);
 }
 
 /// The support the COP may use (`FullBodyConfig::cop_margin`): its torque limit comes from the
@@ -323,12 +328,7 @@ fn a_heavier_robot_holds_the_geta_push_with_the_cop_up_to_the_support_edge() {
         cop_margin: 0.8,
         ..FullBodyConfig::default()
     };
-    for seed in [2, 3] {
-        let (survived, t, _) = episode(seed, FullBodyConfig::default());
-        assert!(survived, "seed {seed}: fell after {t:.2} s");
-        let (survived, t, _) = episode(seed, tight.clone());
-        assert!(!survived, "seed {seed}, margin 0.8: survived {t:.2} s");
-    }
+    assert_defaults_hold_where(&tight, "margin 0.8", &[2, 3], episode);
 }
 
 /// The geta loop under torque control as it was first tuned: with the foundation's R = 1e-3 and
@@ -338,7 +338,7 @@ fn a_heavier_robot_holds_the_geta_push_with_the_cop_up_to_the_support_edge() {
 /// `cop_margin` 1 the foundation weights hold it too (seeds 0-59 over 6 s: 60/60).
 #[test]
 fn geta_torque_defaults_hold_a_push_the_first_tuning_did_not() {
-    let episode = |config| {
+    let episode = |seed, config| {
         run_pushed_at(
             Feet::Geta,
             Control::Torque,
@@ -346,21 +346,18 @@ fn geta_torque_defaults_hold_a_push_the_first_tuning_did_not() {
             40.0,
             None,
             3.0,
-            31,
+            seed,
             config,
             &[],
         )
     };
-    let (survived, t, _) = episode(FullBodyConfig::default());
-    assert!(survived, "defaults: fell after {t:.2} s");
     let first_tuning = FullBodyConfig {
         geta_torque_r: 1e-3,
         geta_torque_q_roll_rate: 1.0,
         cop_margin: 0.8,
         ..FullBodyConfig::default()
     };
-    let (survived, t, _) = episode(first_tuning);
-    assert!(!survived, "first tuning: survived {t:.2} s");
+    assert_defaults_hold_where(&first_tuning, "first tuning", &[31], episode);
 }
 
 /// The unloaded start (issue 4): reset left the feet unseated and the first observation without
