@@ -196,14 +196,7 @@ fn closed_form_equals_an_svd_least_squares_solve_and_the_dynamics() {
         // wrenches between the feet (which move nothing) are fixed only by the 1e-8 regulariser,
         // cond(H) reaches ~1e17 and y* is only defined to ~1e-3 along them; the motion Φy + φ0 is
         // well defined, and is compared to 1e-6.
-        let conditioned = FullBodyConfig {
-            w_contact: 10.0,
-            w_floor: 10.0,
-            w_tau: 1.0,
-            w_force: 1e-3,
-            w_moment: 1e-2,
-            ..FullBodyConfig::default()
-        };
+        let conditioned = conditioned_config();
         let (m, y) = solve_with(&p, &conditioned);
         let reference = svd_reference(&m, &p);
         let err = (DVector::from_column_slice(&y) - &reference).norm() / reference.norm();

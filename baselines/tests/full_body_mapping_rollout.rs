@@ -4,6 +4,8 @@
 //! no sparsity used. Both solve the controller's own problems along a balanced geta rollout on
 //! `geta/CylinderBalance-v0` with a 40 N hip push; the torques must agree to 1e-9 relative.
 
+mod full_body_support;
+
 use baselines::balance::full_body::{
     Control, CylinderParams, FullBodyBalance, FullBodyConfig, MappingInput, ObserveMode,
     TorqueMapping, CYLINDER_NV,
@@ -226,15 +228,8 @@ fn structured_mapping_equals_the_dense_path_along_a_pushed_geta_rollout() {
         g.ankle_roll[0],
         g.ankle_roll[1],
     ];
-    let conditioned = FullBodyConfig {
-        w_contact: 10.0,
-        w_floor: 10.0,
-        w_tau: 1.0,
-        w_force: 1e-3,
-        w_moment: 1e-2,
-        ..FullBodyConfig::default()
-    }
-    .mapping_weights(g.num_joints(), &ankles, &g.effort);
+    let conditioned =
+        full_body_support::conditioned_config().mapping_weights(g.num_joints(), &ankles, &g.effort);
     let mut mapping = TorqueMapping::new(&g.robot, cylinder, gravity, conditioned.clone()).unwrap();
     let mut data = Data::new(&g.robot);
     env.reset(Some(0)).unwrap();

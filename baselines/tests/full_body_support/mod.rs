@@ -2,7 +2,9 @@
 //! observation rows in the `geta/CylinderBalance-v0` layout, for the full-body tests.
 #![allow(dead_code)]
 
-use baselines::balance::full_body::{HumanoidGeometry, SimplifiedModels, SENSOR_OBS_DIM};
+use baselines::balance::full_body::{
+    FullBodyConfig, HumanoidGeometry, SimplifiedModels, SENSOR_OBS_DIM,
+};
 use env_core::dynamics::{center_of_mass, forward_kinematics, Data};
 use env_core::model::humanoid::Feet;
 use env_core::model::spatial::Se3;
@@ -203,4 +205,18 @@ pub fn static_observation(
         row.extend_from_slice(&[0.0; 6]);
     }
     (pose, row)
+}
+
+/// Torque-mapping weights under which y* itself is unique to rounding: with the defaults the
+/// internal wrenches between the feet (which move nothing) are fixed only by the 1e-8
+/// regulariser, cond(H) reaches ~1e17 and y* is defined only along the motion it produces.
+pub fn conditioned_config() -> FullBodyConfig {
+    FullBodyConfig {
+        w_contact: 10.0,
+        w_floor: 10.0,
+        w_tau: 1.0,
+        w_force: 1e-3,
+        w_moment: 1e-2,
+        ..FullBodyConfig::default()
+    }
 }
