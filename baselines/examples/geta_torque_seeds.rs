@@ -6,8 +6,9 @@
 //! GD_KW="mass_scale=1.1,sensor_noise=1", controller config GD_CFG="geta_torque_r=1e-3";
 //! GD_TRACE=seed (or -2 for all) prints a trace every 50 ms and per-second statistics of the roll
 //! rate (its std, and the rate from the centre's travel over 0.1 s); GD_VT=t prints the fastest
-//! joint every step after t; GD_NOISE_ONLY="orientation,gyro,accel,angle,rate,force,moment"
-//! (with the env noise-free) adds `SensorNoise::typical()` times GD_NOISE_SCALE (default 1) on the
+//! joint every step after t, and each foot's measured and planned (mapping) normal force and
+//! roll moment over it (its lateral COP offset from the ankle);
+//! GD_NOISE_ONLY="orientation,gyro,accel,angle,rate,force,moment" (with the env noise-free) adds `SensorNoise::typical()` times GD_NOISE_SCALE (default 1) on the
 //! listed channels only, the env's noise model applied to the float32 row, to find which channel
 //! the controller does not tolerate (GD_NOISE_PART=std or bias: only that part); GD_ORIENT_BIAS="x,y,z"
 //! adds a fixed orientation error (rad, pelvis frame).
@@ -255,6 +256,24 @@ fn run(seed: u64, secs: f64, trace: bool) -> Out {
             if k >= 6 && t > var("GD_VT", "1e9").parse::<f64>().unwrap() {
                 let (q, _) = env.robot_state();
                 let jt = &env.robot().joints[k - 6];
+                let e = c.estimate(0);
+                let nj = env.robot().joints.len();
+                let sol = c.mapping().solution();
+                let mut ws = String::new();
+                for side in 0..2 {
+                    let w = &e.wrenches[side];
+                    let p = &sol[nj + 6 * side..nj + 6 * side + 6];
+                    ws += &format!(
+                        " | {} Fz {:.0} mx/Fz {:+.3} plan Fz {:.0} mx/Fz {:+.3}",
+                        ["L", "R"][side],
+                        w.force.z,
+                        w.moment.x / w.force.z.max(1.0),
+                        p[2],
+                        p[3] / p[2].max(1.0)
+                    );
+                }
+                ws += &format!(" | copy {:+.3} des {:+.3}", e.cop.y, c.desired_cop(0).y);
+                o.lines.push(ws);
                 o.lines.push(format!(
                     "  t {t:.3} max|v| dof {k} {} q {:.4} lim {:.3} {:.3} v {:+.2} action {:+.3} tilt {:.3}",
                     jt.name, q[k + 1], jt.limits.lower, jt.limits.upper,

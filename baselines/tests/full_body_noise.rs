@@ -1,22 +1,27 @@
 //! `FullBodyBalance` on `geta/CylinderBalance-v0` with the env's default sensor noise
-//! (`sensor_noise=1`): the estimator's IMU fusion and pitch-bias state must hold a seed that fell
-//! without them (evals/reports/full_body_push.md, branch `noise`).
+//! (`sensor_noise=1`): the estimator's IMU fusion, pitch-bias state and roll-bias low pass must
+//! hold seeds that fell without them (evals/reports/full_body_push.md, branches `noise` and
+//! session 15's notes).
 
 use baselines::balance::full_body::{Control, FullBodyBalance, FullBodyConfig, ObserveMode};
 use env_core::env::{ConfigValue, Env};
 use env_core::envs::CylinderBalance;
 use env_core::model::humanoid::Feet;
 
-/// Seconds the geta torque loop stays up on the noisy env (seed `seed`, no push), up to `seconds`.
-fn survival(seed: u64, seconds: f64, config: FullBodyConfig) -> f64 {
+/// Seconds the torque loop stays up on the noisy env (seed `seed`, no push), up to `seconds`.
+fn survival(feet: Feet, seed: u64, seconds: f64, config: FullBodyConfig) -> f64 {
+    let name = match feet {
+        Feet::Flat => "flat",
+        Feet::Geta => "geta",
+    };
     let kwargs: Vec<(String, ConfigValue)> = vec![
-        ("feet".into(), ConfigValue::Str("geta".into())),
+        ("feet".into(), ConfigValue::Str(name.into())),
         ("push_force".into(), ConfigValue::Float(0.0)),
         ("sensor_noise".into(), ConfigValue::Float(1.0)),
     ];
     let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
     let mut c = FullBodyBalance::for_env(
-        Feet::Geta,
+        feet,
         0.254,
         157.0,
         Control::Torque,
@@ -52,7 +57,7 @@ fn default_sensor_noise_is_tolerated_where_the_raw_orientation_fell() {
         sensor_noise: 1.0,
         ..FullBodyConfig::default()
     };
-    let t = survival(6, 3.5, config);
+    let t = survival(Feet::Geta, 6, 3.5, config);
     assert_eq!(t, 3.5, "fell at {t} s");
 }
 
@@ -60,6 +65,25 @@ fn default_sensor_noise_is_tolerated_where_the_raw_orientation_fell() {
 #[test]
 #[ignore = "6 s of simulation; shows the fall the estimator removes"]
 fn the_raw_orientation_falls_on_the_same_seed() {
-    let t = survival(6, 3.5, FullBodyConfig::default());
+    let t = survival(Feet::Geta, 6, 3.5, FullBodyConfig::default());
     assert!(t < 3.2, "held {t} s");
+}
+
+/// Flat feet, seed 3: without the roll-bias low pass (`roll_bias_time` = 1e9 s) the episode's roll
+/// bias walked the frontal loop's COP out until the world diverged at 3.12 s; with it the robot
+/// holds.
+#[test]
+fn flat_feet_hold_where_the_roll_bias_walked_the_frontal_cop_out() {
+    let config = FullBodyConfig {
+        sensor_noise: 1.0,
+        ..FullBodyConfig::default()
+    };
+    let t = survival(Feet::Flat, 3, 3.5, config.clone());
+    assert_eq!(t, 3.5, "fell at {t} s");
+    let without = FullBodyConfig {
+        roll_bias_time: 1e9,
+        ..config
+    };
+    let t = survival(Feet::Flat, 3, 3.5, without);
+    assert!(t < 3.3, "held {t} s without the roll low pass");
 }

@@ -116,7 +116,8 @@ pub struct FullBodyConfig {
     pub pid_feedforward_ramp: f64,
     /// The sensor noise the estimator assumes, in units of the env's `sensor_noise` (the levels of
     /// `env_core::sensors::SensorNoise::typical`): it sets the IMU fusion gain (`super::imu`) and
-    /// turns on the pitch-bias state (`super::pitch_bias`). 0 (the default) takes the orientation
+    /// turns on the pitch-bias state (`super::pitch_bias`) and the roll-bias low pass
+    /// (`roll_bias_time`). 0 (the default) takes the orientation
     /// as sampled. Set it to the env's `sensor_noise`: on noise-free sensors the bias prior reads
     /// the reset's sole inclination as bias (geta 40 N x 100 ms, seeds 0-19, 20 s: 15/20 at 1,
     /// 20/20 at 0); on the noisy env, no push, 20 s, seeds 0-9: 6/10 at 1, 3/10 at 0.
@@ -125,9 +126,19 @@ pub struct FullBodyConfig {
     /// is a random walk of intensity 2σ_b²/T, σ_b the assumed orientation bias spread.
     pub pitch_bias_time: f64,
     /// Spread (rad) of the soles' true inclination at an episode's first step, the prior that
-    /// starts the pitch-bias estimate: 0.0023 rad over seeds 0-9 of CylinderBalance-v0 (geta and
-    /// flat, noise-free sensors, the env's `reset_noise_scale`).
+    /// starts the pitch-bias estimate. Over seeds 0-99 of CylinderBalance-v0 (noise-free sensors,
+    /// the env's `reset_noise_scale`) the inclination is 0.0005 ± 0.0039 rad on geta feet and
+    /// 0.0034 ± 0.0034 rad (RMS 0.0048) on flat feet; 0.005 is the upper end. The earlier 0.0025,
+    /// from seeds 0-9, took 83% of a seed's start inclination for bias, and its first desired
+    /// COP then set the loop swinging (default noise, no push, 20 s, seeds 0-39: flat 13/40 at
+    /// 0.0025, 18/40 at 0.005; geta 27/40 either way).
     pub start_pitch_std: f64,
+    /// Time constant τ (s) of the roll-bias estimate (`super::estimate`, `correct_frontal`): a low
+    /// pass of the frontal loop's measured pendulum angle, which a standing robot holds at zero
+    /// on average. Measured (default noise, no push, 20 s, seeds 0-39, with `start_pitch_std` =
+    /// 0.005): without it flat 18/40, geta 27/40; τ = 3 s 22/40 and 30/40; τ = 5 s 21/40 and
+    /// 30/40; τ = 1 s 0/20 and 0/20 (seeds 0-19: the low pass then fights the loop).
+    pub roll_bias_time: f64,
 }
 
 impl Default for FullBodyConfig {
@@ -178,7 +189,8 @@ impl Default for FullBodyConfig {
             pid_feedforward_ramp: 2.0,
             sensor_noise: 0.0,
             pitch_bias_time: 1.0,
-            start_pitch_std: 0.0025,
+            start_pitch_std: 0.005,
+            roll_bias_time: 5.0,
         }
     }
 }
@@ -193,7 +205,7 @@ impl FullBodyConfig {
     }
 
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 41] = [
+    pub const FIELDS: [&'static str; 42] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -235,6 +247,7 @@ impl FullBodyConfig {
         "sensor_noise",
         "pitch_bias_time",
         "start_pitch_std",
+        "roll_bias_time",
     ];
 
     /// Sets one field by name (the PID gains as `pid_<plane>_<gain>`, W_P as `w_cop_<plane>`);
@@ -282,6 +295,7 @@ impl FullBodyConfig {
             "sensor_noise" => &mut self.sensor_noise,
             "pitch_bias_time" => &mut self.pitch_bias_time,
             "start_pitch_std" => &mut self.start_pitch_std,
+            "roll_bias_time" => &mut self.roll_bias_time,
             _ => {
                 return Err(ControlError::InvalidValue {
                     name: "config",
@@ -352,6 +366,7 @@ impl FullBodyConfig {
             ("flat_r_o", self.flat_r_o),
             ("geta_torque_r", self.geta_torque_r),
             ("pitch_bias_time", self.pitch_bias_time),
+            ("roll_bias_time", self.roll_bias_time),
             ("pid_sagittal_r", self.pid_sagittal.r),
             ("pid_sagittal_flat_r", self.pid_sagittal_flat.r),
             ("pid_lateral_r", self.pid_lateral.r),

@@ -292,7 +292,9 @@ impl FullBodyBalance {
             &st.obs,
         );
         est.config.sagittal(geometry.feet, &mut self.y_sagittal);
-        let frontal_y = [est.cop.y, est.com.y];
+        let l0 = self.models.frontal.l0;
+        let mut frontal_y = [est.cop.y, est.com.y];
+        est.correct_frontal(&mut frontal_y, l0);
         let mid_y = 0.5 * (est.plane_points[0].y + est.plane_points[1].y);
         if start {
             st.q_ref.copy_from_slice(&st.obs.q);
@@ -306,7 +308,7 @@ impl FullBodyBalance {
             st.sagittal.reset(Some(&x0[..2 * k]))?;
             let mut x0 = [0.0; 4];
             x0[0] = frontal_y[0];
-            x0[1] = ((frontal_y[1] - frontal_y[0]) / self.models.frontal.l0).asin();
+            x0[1] = ((frontal_y[1] - frontal_y[0]) / l0).asin();
             st.frontal.reset(Some(&x0))?;
         }
         let mut u = [0.0; 2];
@@ -314,6 +316,7 @@ impl FullBodyBalance {
         est.track_pitch_bias(&mut self.y_sagittal, &u, start);
         st.frontal.set_cop_reference(mid_y)?;
         st.frontal.act(&frontal_y, &mut u[..1])?;
+        est.track_roll_bias(&frontal_y, l0, start);
         est.estimate_velocity(geometry, &self.cylinder, &mut self.data, &st.obs);
 
         // Desired COP: sagittal (x, z) from the sagittal loop, lateral from the frontal one.

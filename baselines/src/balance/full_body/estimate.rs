@@ -90,6 +90,9 @@ pub struct StateEstimate {
     /// The pitch bias subtracted this step, and the prior gain on the start inclination.
     bias: f64,
     start_gain: f64,
+    /// The roll-bias low pass's gain per step (0: off) and the roll bias subtracted this step.
+    roll_gain: f64,
+    roll: f64,
 }
 
 impl StateEstimate {
@@ -119,12 +122,15 @@ impl StateEstimate {
             pitch_bias: None,
             bias: 0.0,
             start_gain: 0.0,
+            roll_gain: 0.0,
+            roll: 0.0,
         }
     }
 
     /// Estimates for the sensor noise of `config` (levels of the env's `sensor_noise`): fuses the
     /// IMU (see [`super::imu`]) and, for a noise with an orientation bias, estimates the pitch bias
-    /// with the sagittal loop's model of `models` (see [`super::pitch_bias`]).
+    /// with the sagittal loop's model of `models` (see [`super::pitch_bias`]) and the roll bias
+    /// (see [`Self::correct_frontal`]).
     pub fn assume_sensor_noise(
         &mut self,
         config: &FullBodyConfig,
@@ -137,6 +143,7 @@ impl StateEstimate {
         if s_b == 0.0 {
             self.pitch_bias = None;
             self.start_gain = 0.0;
+            self.roll_gain = 0.0;
             return Ok(());
         }
         let (a, b) = GetaFoot::new(models.sagittal, models.sagittal_hinge()).state_space();
@@ -162,12 +169,18 @@ impl StateEstimate {
         // inclination is b + that spread, so the prior mean of b given it is this gain times it.
         let s_0 = config.start_pitch_std;
         self.start_gain = s_b * s_b / (s_b * s_b + s_0 * s_0);
+        self.roll_gain = config.dt / config.roll_bias_time;
         Ok(())
     }
 
     /// The pitch bias subtracted from the pelvis orientation this step (rad).
     pub fn pitch_bias(&self) -> f64 {
         self.bias
+    }
+
+    /// The roll bias subtracted from the frontal loop's pendulum angle this step (rad).
+    pub fn roll_bias(&self) -> f64 {
+        self.roll
     }
 
     /// Replaces the observation's pelvis orientation by the fused one, less the estimated pitch
@@ -223,6 +236,36 @@ impl StateEstimate {
         }
         p.update(y, u);
         y[0] -= self.bias;
+    }
+
+    /// Removes the roll bias from the frontal loop's measurement [y_COP, y_COM]: the COM moves by
+    /// l0·b̂ against the COP (`l0` the frontal pendulum's length).
+    ///
+    /// A roll error b in the pelvis orientation moves the measured COM sideways against the COP by
+    /// l0·b, so it adds b to the loop's pendulum angle θ = (y_COM − y_COP)/l0. The frontal LQR
+    /// (2.9) holds the pendulum still only at the true θ = 0, so its COP term must cancel its θ
+    /// term: on its own linear model the loop rests with the COP 20 b from the feet's midpoint,
+    /// 10 cm for the env's 0.005 rad spread, against a 10 cm wide sole (test
+    /// `a_roll_bias_moves_the_frontal_cop_and_its_low_pass_returns_it`). On flat feet with the
+    /// env's noise this was the first failure: the desired lateral COP ran out, the mapping put it
+    /// partly into the feet's own roll moments, a sole tipped over its edge and its ankle roll ran
+    /// past the joint limit. A standing robot keeps its true θ at zero on average, so b̂ is the
+    /// measured θ low-passed with time constant `FullBodyConfig::roll_bias_time`. (The model-based
+    /// bias state of [`super::pitch_bias`] on the frontal loop learnt the wrong sign on the robot,
+    /// whose lateral motion the frontal cart-pendulum does not model closely: seeds 0-19, 20 s,
+    /// flat 6/20 and geta 10/20 against 9/20 and 15/20 without it.)
+    pub fn correct_frontal(&self, y: &mut [f64; 2], l0: f64) {
+        y[1] -= l0 * self.roll;
+    }
+
+    /// Advances the roll-bias low pass with the frontal measurement `y` (corrected by this step's
+    /// bias); `start` restarts it at zero.
+    pub fn track_roll_bias(&mut self, y: &[f64; 2], l0: f64, start: bool) {
+        if start {
+            self.roll = 0.0;
+        }
+        let theta = (y[1] - y[0]) / l0 + self.roll;
+        self.roll += self.roll_gain * (theta - self.roll);
     }
 
     /// Positions: pelvis pose, feet, COP, COM, the simplified configuration and the cylinder.
@@ -405,4 +448,81 @@ fn com_of(geometry: &HumanoidGeometry, data: &Data) -> Vector3<f64> {
         mass += b.inertia.mass;
     }
     sum / mass
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::balance::{BalanceConfig, LqrBalance};
+    use crate::control::discretize_zoh;
+    use env_core::sim::models::Frontal;
+    use nalgebra::DVector;
+
+    /// The frontal LQR on its own linear model, sampled at 2 ms, with a constant roll bias b on the
+    /// measured pendulum angle. Without the correction the loop rests (plant x and observer x̂,
+    /// u = −K x̂: 0 = A x − BK x̂, 0 = FC x + (A − BK − FC) x̂ + F e_θ b) with the COP 20 b off its
+    /// reference and the pendulum upright; the low pass brings it back.
+    #[test]
+    fn a_roll_bias_moves_the_frontal_cop_and_its_low_pass_returns_it() {
+        let b_roll = 0.005;
+        let geometry = HumanoidGeometry::humanoid(Feet::Flat);
+        let cyl = CylinderParams::solid(0.254, 157.0).unwrap();
+        let models = SimplifiedModels::derive(&geometry, &cyl, 9.81);
+        let model = Frontal::new(models.frontal);
+        let l0 = models.frontal.l0;
+        let c = BalanceConfig::frontal_default();
+        let mut lqr = LqrBalance::frontal(&model, &c).unwrap();
+        lqr.set_cop_reference(0.0).unwrap();
+        let (a, b) = model.state_space();
+        let (k, f) = (lqr.gain().clone(), lqr.observer_gain().clone());
+        let mut c_q = DMatrix::zeros(2, 4);
+        c_q.fill_diagonal(1.0);
+        let mut m = DMatrix::zeros(8, 8);
+        m.view_mut((0, 0), (4, 4)).copy_from(&a);
+        m.view_mut((0, 4), (4, 4)).copy_from(&(-&b * &k));
+        m.view_mut((4, 0), (4, 4)).copy_from(&(&f * &c_q));
+        m.view_mut((4, 4), (4, 4))
+            .copy_from(&(&a - &b * &k - &f * &c_q));
+        let mut rhs = DVector::zeros(8);
+        rhs.rows_mut(4, 4).copy_from(&(-f.column(1) * b_roll));
+        let rest = m.lu().solve(&rhs).unwrap();
+        assert!(
+            (rest[0] / b_roll + 20.0).abs() < 0.5,
+            "{}",
+            rest[0] / b_roll
+        );
+
+        let (phi, gamma) = discretize_zoh(&a, &b, c.dt).unwrap();
+        let mut run = |correct: bool, seconds: f64| {
+            let config = FullBodyConfig {
+                sensor_noise: 1.0,
+                ..FullBodyConfig::default()
+            };
+            let mut est = StateEstimate::new(&geometry);
+            est.assume_sensor_noise(&config, &models).unwrap();
+            lqr.reset(None).unwrap();
+            let mut x = DVector::zeros(4);
+            let mut u = [0.0];
+            for step in 0..(seconds / c.dt) as usize {
+                let mut y = [x[0], x[0] + l0 * (x[1] + b_roll)];
+                if correct {
+                    est.correct_frontal(&mut y, l0);
+                }
+                lqr.act(&y, &mut u).unwrap();
+                est.track_roll_bias(&y, l0, step == 0);
+                x = &phi * &x + &gamma * u[0];
+            }
+            (x, est.roll_bias())
+        };
+        let (x, _) = run(false, 60.0);
+        assert!(
+            (x[0] / rest[0] - 1.0).abs() < 1e-3,
+            "{} vs {}",
+            x[0],
+            rest[0]
+        );
+        let (x, b_hat) = run(true, 60.0);
+        assert!(x[0].abs() < 0.02 * rest[0].abs(), "y_COP {}", x[0]);
+        assert!((b_hat - b_roll).abs() < 0.02 * b_roll, "b̂ {b_hat}");
+    }
 }
