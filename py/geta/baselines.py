@@ -322,7 +322,8 @@ class FullBodyBalance:
             ``pid_lateral_kp``, ..., control period ``dt``); an unknown key is a ``ValueError``
             that lists the known ones.
             ``sensor_noise``, the noise the estimator assumes, defaults to the env's own
-            ``sensor_noise`` kwarg: its IMU fusion and pitch-bias estimate run only on noisy sensors.
+            ``sensor_noise`` kwarg: its IMU fusion and pitch- and roll-bias estimates run only on
+            noisy sensors.
     """
 
     def __init__(self, env, config: dict[str, float] | None = None):
