@@ -107,7 +107,7 @@ fn measured(feet: Feet, config: &[f64], rates: Option<f64>) -> (StateEstimate, P
     let mut est = StateEstimate::new(&g);
     let mut data = Data::new(&g.robot);
     est.measure(&g, &cylinder, models.sagittal.l0, 20.0, &mut data, &obs);
-    est.estimate_velocity(&g, &cylinder, &mut data, &obs);
+    est.estimate_velocity(&g, &cylinder, &mut data, &obs, None);
     (est, pose)
 }
 

@@ -87,3 +87,53 @@ fn flat_feet_hold_where_the_roll_bias_walked_the_frontal_cop_out() {
     let t = survival(Feet::Flat, 3, 3.5, without);
     assert!(t < 3.3, "held {t} s without the roll low pass");
 }
+
+/// Flat feet, noise-free sensors, no push: the estimate's cylinder roll rate against the world's
+/// over 0.5-2.5 s. The soles' pitch rate, which also carries the sole rocking on the cylinder, missed
+/// it by 0.055 rad/s RMS here; the sagittal loop's observer rate misses it by ~0.003.
+#[test]
+fn flat_cylinder_roll_rate_is_the_loops_not_the_rocking_soles() {
+    let kwargs: Vec<(String, ConfigValue)> = vec![
+        ("feet".into(), ConfigValue::Str("flat".into())),
+        ("push_force".into(), ConfigValue::Float(0.0)),
+    ];
+    let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
+    let mut c = FullBodyBalance::for_env(
+        Feet::Flat,
+        0.254,
+        157.0,
+        Control::Torque,
+        ObserveMode::Sensors,
+        1,
+        FullBodyConfig::default(),
+    )
+    .unwrap();
+    env.reset(Some(7)).unwrap();
+    let spec = env.spec();
+    let (od, nj, dt) = (spec.obs_dim(), spec.action_dim, spec.dt);
+    let speed = spec
+        .info_keys
+        .iter()
+        .position(|k| *k == "cylinder_speed")
+        .unwrap();
+    let mut info = vec![0.0; spec.info_keys.len()];
+    let (mut obs32, mut obs, mut a) = (vec![0f32; od], vec![0.0; od], vec![0.0; nj]);
+    let (mut err2, mut n) = (0.0, 0.0);
+    for step in 0..(2.5 / dt) as usize {
+        env.observe(&mut obs32);
+        for (d, s) in obs.iter_mut().zip(&obs32) {
+            *d = f64::from(*s);
+        }
+        c.act(&obs, &[step == 0], &mut a).unwrap();
+        let estimated = c.estimate(0).cylinder.omega;
+        env.info(&mut info);
+        if step as f64 * dt > 0.5 {
+            err2 += (estimated - info[speed]).powi(2);
+            n += 1.0;
+        }
+        let out = env.step(&a).unwrap();
+        assert!(!(out.terminated || out.truncated), "fell at step {step}");
+    }
+    let rms = (err2 / n).sqrt();
+    assert!(rms < 0.01, "roll rate error {rms} rad/s RMS");
+}

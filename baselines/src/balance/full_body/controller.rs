@@ -317,7 +317,11 @@ impl FullBodyBalance {
         st.frontal.set_cop_reference(mid_y)?;
         st.frontal.act(&frontal_y, &mut u[..1])?;
         est.track_roll_bias(&frontal_y, l0, start);
-        est.estimate_velocity(geometry, &self.cylinder, &mut self.data, &st.obs);
+        let roll_rate = (geometry.feet == Feet::Flat).then(|| {
+            let k = self.y_sagittal.len();
+            st.sagittal.applied_estimate()[k]
+        });
+        est.estimate_velocity(geometry, &self.cylinder, &mut self.data, &st.obs, roll_rate);
 
         // Desired COP: sagittal (x, z) from the sagittal loop, lateral from the frontal one.
         let p0 = est.plane.p0;

@@ -15,8 +15,9 @@
 //!   and the feet's midpoint share y = 0).
 //!
 //! Velocities: the cylinder's roll rate is the feet's pitch rate (geta: the feet turn with it) or
-//! the feet's pitch rate minus the loop's estimate of the foot roll rate θ̂̇1 (flat). The pelvis linear
-//! velocity makes each foot's contact point move with the cylinder's material point under it.
+//! the sagittal loop's observer rate θ̂̇0 (flat: the sole also rocks on the cylinder, see
+//! [`StateEstimate::estimate_velocity`]). The pelvis linear velocity makes each foot's contact
+//! point move with the cylinder's material point under it.
 //!
 //! # Privileged (`observe="privileged"`)
 //! The true pelvis position and velocity and the cylinder's centre, velocities and roll angle
@@ -378,14 +379,19 @@ impl StateEstimate {
     }
 
     /// Velocities, after [`Self::measure`]. Also fills the ankle Jacobians. From the sensors the
-    /// cylinder's roll rate is the soles' mean pitch rate: the sagittal loop has no foot-roll state
-    /// (flat feet run the flat model's I1 → 0 limit, see `super::geometry`).
+    /// cylinder's roll rate is `roll_rate` when given, else the soles' mean pitch rate. Geta feet
+    /// turn with the cylinder, so their pitch rate is its roll rate. A flat sole also rocks on it
+    /// (θ̇1), and the sagittal loop has no foot-roll state (flat feet run the flat model's I1 → 0
+    /// limit, see `super::geometry`), so the controller passes the loop's observer rate θ̂̇0: on flat
+    /// feet without noise the soles' pitch rate missed the true roll rate by 0.07 rad/s RMS (0.18
+    /// with the env's noise) against a true rate of 0.01-0.02, the observer's by 0.003.
     pub fn estimate_velocity(
         &mut self,
         geometry: &HumanoidGeometry,
         cylinder: &CylinderParams,
         data: &mut Data,
         obs: &Observation,
+        roll_rate: Option<f64>,
     ) {
         let robot = &geometry.robot;
         self.v[..3].fill(0.0);
@@ -422,7 +428,7 @@ impl StateEstimate {
                     );
                     pitch_rate += 0.5 * t[4];
                 }
-                let omega = pitch_rate;
+                let omega = roll_rate.unwrap_or(pitch_rate);
                 self.cylinder.omega = omega;
                 self.cylinder.velocity = Vector3::new(cylinder.radius * omega, 0.0, 0.0);
                 let mut base_velocity = Vector3::zeros();
