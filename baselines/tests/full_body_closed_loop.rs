@@ -365,7 +365,9 @@ fn geta_torque_defaults_hold_a_push_the_first_tuning_did_not() {
 /// on seed 11 the sole rolled forward and back past 0.15 rad on the cylinder, the feet unloaded
 /// and the robot fell 0.11 s in, 1.7 s before its push. Reset's hold phase (`settle_time`) seats the
 /// robot first: seed 11 then stands, rocks its soles by less than `MAX_SEATED_SOLE_PITCH` before
-/// the push and holds the 20 N push at 1.82 s.
+/// the push and holds the 20 N push at 1.82 s. Since the flat loop reads the cylinder's roll rate
+/// from its observer instead of the rocking soles, the unseated start no longer falls (it holds
+/// the push too), but its sole still rocks past `MAX_SEATED_SOLE_PITCH` (0.27 rad within 0.5 s).
 #[test]
 fn flat_feet_start_seated_and_hold_where_the_unloaded_start_fell() {
     let episode = |seconds, kwargs: &[(&str, ConfigValue)]| {
@@ -383,7 +385,10 @@ fn flat_feet_start_seated_and_hold_where_the_unloaded_start_fell() {
     };
     let (survived, t, pitch) = episode(0.5, &[("settle_time", ConfigValue::Float(0.0))]);
     eprintln!("unseated: survived {survived}, {t:.2} s, max sole pitch {pitch:.3} rad");
-    assert!(!survived, "the unseated start held {t:.2} s");
+    assert!(
+        pitch > MAX_SEATED_SOLE_PITCH,
+        "the unseated start rocked its sole only {pitch:.3} rad"
+    );
     let (_, _, start_pitch) = episode(0.5, &[]);
     let (survived, t, pitch) = episode(2.5, &[]);
     eprintln!(
