@@ -229,7 +229,7 @@ fn run(seed: u64, secs: f64, trace: bool) -> Out {
         if trace && step % 25 == 0 {
             let e = c.estimate(0);
             o.lines.push(format!(
-                "s{seed} t {t:.2} tilt {:.3} pz {:.3} cx {:.3} rate {:+.4} | θ0 {:+.4} θ2 {:+.4} | cop {:+.3} des {:+.3} | N {:.0} l{} r{} | est ω {:+.4}",
+                "s{seed} t {t:.2} tilt {:.3} pz {:.3} cx {:.3} rate {:+.4} | θ0 {:+.4} θ2 {:+.4} | cop {:+.3} des {:+.3} | N {:.0} l{} r{} | est ω {:+.4} | bias p {:+.4} r {:+.4}",
                 info[key("tilt")],
                 info[key("pelvis_height")],
                 info[key("cylinder_x")],
@@ -242,6 +242,8 @@ fn run(seed: u64, secs: f64, trace: bool) -> Out {
                 info[key("left_contact")],
                 info[key("right_contact")],
                 e.cylinder.omega,
+                e.pitch_bias(),
+                e.roll_bias(),
             ));
         }
         if trace || t > var("GD_VT", "1e9").parse::<f64>().unwrap() {
@@ -273,6 +275,12 @@ fn run(seed: u64, secs: f64, trace: bool) -> Out {
                     );
                 }
                 ws += &format!(" | copy {:+.3} des {:+.3}", e.cop.y, c.desired_cop(0).y);
+                let fx = c.loops(0).1.applied_estimate();
+                let mid = 0.5 * (e.plane_points[0].y + e.plane_points[1].y);
+                ws += &format!(
+                    " | frontal x̂ {:+.4} {:+.4} {:+.4} {:+.4} comy {:+.4} mid {:+.4}",
+                    fx[0], fx[1], fx[2], fx[3], e.com.y, mid
+                );
                 o.lines.push(ws);
                 o.lines.push(format!(
                     "  t {t:.3} max|v| dof {k} {} q {:.4} lim {:.3} {:.3} v {:+.2} action {:+.3} tilt {:.3}",

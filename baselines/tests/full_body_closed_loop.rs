@@ -282,7 +282,8 @@ fn flat_feet_stay_up_under_position_control_where_the_geta_gains_fell() {
 /// put the first desired COP 2 cm off the measured one, the full feedforward turned it into ~0.03
 /// rad of ankle pitch at once, and the cylinder rocking it started made seeds 33 and 42 fall
 /// 2.7 s and 2.6 s in, after their 40 N push (12 and 19 at the former `cop_margin` 0.8). The
-/// feedforward ramped in over 2 s holds both.
+/// feedforward ramped in over 2 s holds both. Since `frontal_q_cop` = 1e4 only seed 33 still falls
+/// without the ramp (3.5 s; seeds 0-79 over 5 s, 79/80).
 #[test]
 fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
     let episode = |seed, config| {
@@ -302,7 +303,7 @@ fn geta_position_start_transient_ramped_in_where_the_full_feedforward_fell() {
         pid_feedforward_ramp: 0.0,
         ..FullBodyConfig::default()
     };
-    assert_defaults_hold_where(&at_once, "no ramp", &[33, 42], episode);
+    assert_defaults_hold_where(&at_once, "no ramp", &[33], episode);
 }
 
 /// The support the COP may use (`FullBodyConfig::cop_margin`): its torque limit comes from the

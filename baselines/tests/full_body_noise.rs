@@ -69,24 +69,24 @@ fn the_raw_orientation_falls_on_the_same_seed() {
     assert!(t < 3.2, "held {t} s");
 }
 
-/// Flat feet, seed 22: without the roll-bias low pass (`roll_bias_time` = 1e9 s) the episode's
-/// roll bias walked the frontal loop's COP out until the world diverged at 2.95 s; with it the
-/// robot holds. (Seed 3, which fell at 3.12 s, holds either way since the flat loop reads the
-/// cylinder's roll rate from its observer.)
+/// Flat feet, seed 20: without the roll-bias low pass (`roll_bias_time` = 1e9 s) the episode's
+/// roll bias walked the frontal loop's COP out until the world diverged at 3.41 s; with it the
+/// robot holds. (Seeds 3 and 22, which fell at 3.12 s and 2.95 s before the flat roll-rate fix
+/// and the frontal COP weight, hold either way now.)
 #[test]
 fn flat_feet_hold_where_the_roll_bias_walked_the_frontal_cop_out() {
     let config = FullBodyConfig {
         sensor_noise: 1.0,
         ..FullBodyConfig::default()
     };
-    let t = survival(Feet::Flat, 22, 3.5, config.clone());
-    assert_eq!(t, 3.5, "fell at {t} s");
+    let t = survival(Feet::Flat, 20, 4.0, config.clone());
+    assert_eq!(t, 4.0, "fell at {t} s");
     let without = FullBodyConfig {
         roll_bias_time: 1e9,
         ..config
     };
-    let t = survival(Feet::Flat, 22, 3.5, without);
-    assert!(t < 3.3, "held {t} s without the roll low pass");
+    let t = survival(Feet::Flat, 20, 4.0, without);
+    assert!(t < 3.7, "held {t} s without the roll low pass");
 }
 
 /// Flat feet, noise-free sensors, no push: the estimate's cylinder roll rate against the world's

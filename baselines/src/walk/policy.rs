@@ -132,9 +132,7 @@ impl StaticWalk {
                 )
             }
         };
-        let mut c = BalanceConfig::frontal_default();
-        c.dt = config.dt;
-        let frontal = LqrBalance::frontal(&Frontal::new(models.frontal), &c)?;
+        let frontal = LqrBalance::frontal(&Frontal::new(models.frontal), &config.frontal_loop())?;
         let k = sagittal.measurement_dim();
         let state = EnvWalk {
             sagittal,

@@ -2,6 +2,7 @@
 //! `default_config`: one struct, every field public, `FullBodyConfig::default()` is the baseline).
 
 use super::mapping::{MappingWeights, CONTACT_ROWS, CYLINDER_NV, WRENCH_UNKNOWNS};
+use crate::balance::BalanceConfig;
 use crate::control::ControlError;
 use env_core::model::humanoid::Feet;
 use env_core::model::BASE_NV;
@@ -139,6 +140,15 @@ pub struct FullBodyConfig {
     /// 0.005): without it flat 18/40, geta 27/40; τ = 3 s 22/40 and 30/40; τ = 5 s 21/40 and
     /// 30/40; τ = 1 s 0/20 and 0/20 (seeds 0-19: the low pass then fights the loop).
     pub roll_bias_time: f64,
+    /// The frontal LQR's weight on the COP position (Q = diag(q, 1, 1, 1), R = 1e-3; the
+    /// foundation's `FrontalBalance` default is 100). The loop holds its pendulum still only at the
+    /// true θ = 0, so an error b in the measured θ (the IMU's roll bias, see
+    /// `StateEstimate::correct_frontal`) rests the COP where its COP term cancels its θ term: 20 b
+    /// from the feet's midpoint at q = 100 (10 cm for the env's 0.005 rad spread), 7.2 b at 1e4.
+    /// Measured (default noise, no push, 20 s, seeds 0-39): flat / geta 22/40 and 30/40 at 100,
+    /// 29 and 34 at 1e3, 31 and 36 at 3e3, 31 and 36 at 1e4; noise-free pushes at 1e4 (flat 20 N,
+    /// geta 40 N, seeds 0-99, 20 s): see `evals/reports/full_body_push.md`.
+    pub frontal_q_cop: f64,
 }
 
 impl Default for FullBodyConfig {
@@ -191,6 +201,7 @@ impl Default for FullBodyConfig {
             pitch_bias_time: 1.0,
             start_pitch_std: 0.005,
             roll_bias_time: 5.0,
+            frontal_q_cop: 1e4,
         }
     }
 }
@@ -205,7 +216,7 @@ impl FullBodyConfig {
     }
 
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 42] = [
+    pub const FIELDS: [&'static str; 43] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -248,6 +259,7 @@ impl FullBodyConfig {
         "pitch_bias_time",
         "start_pitch_std",
         "roll_bias_time",
+        "frontal_q_cop",
     ];
 
     /// Sets one field by name (the PID gains as `pid_<plane>_<gain>`, W_P as `w_cop_<plane>`);
@@ -296,6 +308,7 @@ impl FullBodyConfig {
             "pitch_bias_time" => &mut self.pitch_bias_time,
             "start_pitch_std" => &mut self.start_pitch_std,
             "roll_bias_time" => &mut self.roll_bias_time,
+            "frontal_q_cop" => &mut self.frontal_q_cop,
             _ => {
                 return Err(ControlError::InvalidValue {
                     name: "config",
@@ -367,6 +380,7 @@ impl FullBodyConfig {
             ("geta_torque_r", self.geta_torque_r),
             ("pitch_bias_time", self.pitch_bias_time),
             ("roll_bias_time", self.roll_bias_time),
+            ("frontal_q_cop", self.frontal_q_cop),
             ("pid_sagittal_r", self.pid_sagittal.r),
             ("pid_sagittal_flat_r", self.pid_sagittal_flat.r),
             ("pid_lateral_r", self.pid_lateral.r),
@@ -385,6 +399,14 @@ impl FullBodyConfig {
             });
         }
         Ok(())
+    }
+
+    /// The frontal loop's LQR settings: the foundation's, at this config's period and COP weight.
+    pub fn frontal_loop(&self) -> BalanceConfig {
+        let mut c = BalanceConfig::frontal_default();
+        c.dt = self.dt;
+        c.q[(0, 0)] = self.frontal_q_cop;
+        c
     }
 
     /// The mapping's diagonal weights for a robot with `nj` joints whose ankle pitch and roll joints

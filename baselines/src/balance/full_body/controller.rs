@@ -146,9 +146,7 @@ impl FullBodyBalance {
         let model = GetaFoot::new(models.sagittal, models.sagittal_hinge());
         let sagittal = LqrBalance::geta(&model, &c)?;
         let geta_cop = GetaCopModel::of(&model);
-        let mut c = BalanceConfig::frontal_default();
-        c.dt = config.dt;
-        let frontal = LqrBalance::frontal(&Frontal::new(models.frontal), &c)?;
+        let frontal = LqrBalance::frontal(&Frontal::new(models.frontal), &config.frontal_loop())?;
         let nj = geometry.num_joints();
         let ankles = [
             geometry.ankle_pitch[0],

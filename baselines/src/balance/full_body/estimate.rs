@@ -245,8 +245,9 @@ impl StateEstimate {
     /// A roll error b in the pelvis orientation moves the measured COM sideways against the COP by
     /// l0·b, so it adds b to the loop's pendulum angle θ = (y_COM − y_COP)/l0. The frontal LQR
     /// (2.9) holds the pendulum still only at the true θ = 0, so its COP term must cancel its θ
-    /// term: on its own linear model the loop rests with the COP 20 b from the feet's midpoint,
-    /// 10 cm for the env's 0.005 rad spread, against a 10 cm wide sole (test
+    /// term: on its own linear model the loop rests with the COP 20 b from the feet's midpoint at
+    /// the foundation's weights, 10 cm for the env's 0.005 rad spread, against a 10 cm wide sole,
+    /// and 7.2 b at `FullBodyConfig::frontal_q_cop` (test
     /// `a_roll_bias_moves_the_frontal_cop_and_its_low_pass_returns_it`). On flat feet with the
     /// env's noise this was the first failure: the desired lateral COP ran out, the mapping put it
     /// partly into the feet's own roll moments, a sole tipped over its edge and its ankle roll ran
@@ -464,10 +465,29 @@ mod tests {
     use env_core::sim::models::Frontal;
     use nalgebra::DVector;
 
+    /// Where the frontal loop rests with a constant error `b` on its measured pendulum angle: the
+    /// COP's offset from its reference (plant x and observer x̂, u = −K x̂:
+    /// 0 = A x − BK x̂, 0 = FC x + (A − BK − FC) x̂ + F e_θ b; the pendulum upright).
+    fn frontal_rest(lqr: &LqrBalance, model: &Frontal, b_roll: f64) -> f64 {
+        let (a, b) = model.state_space();
+        let (k, f) = (lqr.gain(), lqr.observer_gain());
+        let mut c_q = DMatrix::zeros(2, 4);
+        c_q.fill_diagonal(1.0);
+        let mut m = DMatrix::zeros(8, 8);
+        m.view_mut((0, 0), (4, 4)).copy_from(&a);
+        m.view_mut((0, 4), (4, 4)).copy_from(&(-&b * k));
+        m.view_mut((4, 0), (4, 4)).copy_from(&(f * &c_q));
+        m.view_mut((4, 4), (4, 4))
+            .copy_from(&(&a - &b * k - f * &c_q));
+        let mut rhs = DVector::zeros(8);
+        rhs.rows_mut(4, 4).copy_from(&(-f.column(1) * b_roll));
+        m.lu().solve(&rhs).unwrap()[0]
+    }
+
     /// The frontal LQR on its own linear model, sampled at 2 ms, with a constant roll bias b on the
-    /// measured pendulum angle. Without the correction the loop rests (plant x and observer x̂,
-    /// u = −K x̂: 0 = A x − BK x̂, 0 = FC x + (A − BK − FC) x̂ + F e_θ b) with the COP 20 b off its
-    /// reference and the pendulum upright; the low pass brings it back.
+    /// measured pendulum angle. Without the correction it rests with the COP 20 b off its reference
+    /// at the foundation's weights and 7.2 b at the full-body controller's (`frontal_q_cop`), and
+    /// the simulated loop gets there; the low pass brings it back.
     #[test]
     fn a_roll_bias_moves_the_frontal_cop_and_its_low_pass_returns_it() {
         let b_roll = 0.005;
@@ -476,34 +496,22 @@ mod tests {
         let models = SimplifiedModels::derive(&geometry, &cyl, 9.81);
         let model = Frontal::new(models.frontal);
         let l0 = models.frontal.l0;
-        let c = BalanceConfig::frontal_default();
+        let foundation = LqrBalance::frontal(&model, &BalanceConfig::frontal_default()).unwrap();
+        let rest = frontal_rest(&foundation, &model, b_roll);
+        assert!((rest / b_roll + 20.0).abs() < 0.5, "{}", rest / b_roll);
+        let config = FullBodyConfig {
+            sensor_noise: 1.0,
+            ..FullBodyConfig::default()
+        };
+        let c = config.frontal_loop();
         let mut lqr = LqrBalance::frontal(&model, &c).unwrap();
         lqr.set_cop_reference(0.0).unwrap();
-        let (a, b) = model.state_space();
-        let (k, f) = (lqr.gain().clone(), lqr.observer_gain().clone());
-        let mut c_q = DMatrix::zeros(2, 4);
-        c_q.fill_diagonal(1.0);
-        let mut m = DMatrix::zeros(8, 8);
-        m.view_mut((0, 0), (4, 4)).copy_from(&a);
-        m.view_mut((0, 4), (4, 4)).copy_from(&(-&b * &k));
-        m.view_mut((4, 0), (4, 4)).copy_from(&(&f * &c_q));
-        m.view_mut((4, 4), (4, 4))
-            .copy_from(&(&a - &b * &k - &f * &c_q));
-        let mut rhs = DVector::zeros(8);
-        rhs.rows_mut(4, 4).copy_from(&(-f.column(1) * b_roll));
-        let rest = m.lu().solve(&rhs).unwrap();
-        assert!(
-            (rest[0] / b_roll + 20.0).abs() < 0.5,
-            "{}",
-            rest[0] / b_roll
-        );
+        let rest = frontal_rest(&lqr, &model, b_roll);
+        assert!((rest / b_roll + 7.24).abs() < 0.05, "{}", rest / b_roll);
 
+        let (a, b) = model.state_space();
         let (phi, gamma) = discretize_zoh(&a, &b, c.dt).unwrap();
         let mut run = |correct: bool, seconds: f64| {
-            let config = FullBodyConfig {
-                sensor_noise: 1.0,
-                ..FullBodyConfig::default()
-            };
             let mut est = StateEstimate::new(&geometry);
             est.assume_sensor_noise(&config, &models).unwrap();
             lqr.reset(None).unwrap();
@@ -521,14 +529,9 @@ mod tests {
             (x, est.roll_bias())
         };
         let (x, _) = run(false, 60.0);
-        assert!(
-            (x[0] / rest[0] - 1.0).abs() < 1e-3,
-            "{} vs {}",
-            x[0],
-            rest[0]
-        );
+        assert!((x[0] / rest - 1.0).abs() < 1e-3, "{} vs {rest}", x[0]);
         let (x, b_hat) = run(true, 60.0);
-        assert!(x[0].abs() < 0.02 * rest[0].abs(), "y_COP {}", x[0]);
+        assert!(x[0].abs() < 0.02 * rest.abs(), "y_COP {}", x[0]);
         assert!((b_hat - b_roll).abs() < 0.02 * b_roll, "b̂ {b_hat}");
     }
 }
