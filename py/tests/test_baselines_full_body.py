@@ -20,11 +20,6 @@ from geta.baselines import FullBodyBalance
 
 ENV = "geta/CylinderBalance-v0"
 NJ = 25
-NOT_YET = pytest.mark.xfail(
-    strict=True,
-    reason="not yet under torque control: geta's cylinder keeps rocking above 0.01 rad/s, "
-    "sensor noise topples it",
-)
 
 
 def run_batch(num_envs: int, seconds: float, seed: int = 0, **kwargs):
@@ -150,7 +145,7 @@ def test_bad_input_raises_errors_that_name_the_problem():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("feet", "force"), [("flat", 20.0), pytest.param("geta", 40.0, marks=NOT_YET)])
+@pytest.mark.parametrize(("feet", "force"), [("flat", 20.0), ("geta", 40.0)])
 def test_balances_20_s_after_the_push(feet, force):
     survived, tilt, late_speed = run_batch(2, 20.0, feet=feet, push_force=force)
     assert survived.all(), f"max tilt {tilt}"
@@ -165,8 +160,17 @@ def test_position_control_balances_geta_feet_20_s_after_a_40_newton_push():
     assert survived.all(), f"max tilt {tilt}"
 
 
+GETA_SEED_0_FALLS = pytest.mark.xfail(
+    strict=True,
+    reason="geta's episode 0 falls at 2.6 s: the IMU's pitch bias rolls the cylinder 0.21 m before "
+    "the bias state has learnt it",
+)
+
+
 @pytest.mark.slow
-@NOT_YET
-def test_balances_60_s_with_default_sensor_noise():
-    survived, tilt, _ = run_batch(2, 60.0, feet="flat", push_force=0.0, sensor_noise=1.0)
+@pytest.mark.parametrize("feet", ["flat", pytest.param("geta", marks=GETA_SEED_0_FALLS)])
+def test_balances_60_s_with_default_sensor_noise(feet):
+    # Episodes 0 and 1 of the batch; over 0-9 not every episode holds yet (flat 7/10, geta 9/10,
+    # evals/reports/full_body_push.md).
+    survived, tilt, _ = run_batch(2, 60.0, feet=feet, push_force=0.0, sensor_noise=1.0)
     assert survived.all(), f"max tilt {tilt}"
