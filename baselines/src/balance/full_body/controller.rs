@@ -292,7 +292,7 @@ impl FullBodyBalance {
         est.config.sagittal(geometry.feet, &mut self.y_sagittal);
         let l0 = self.models.frontal.l0;
         let mut frontal_y = [est.cop.y, est.com.y];
-        est.correct_frontal(&mut frontal_y, l0);
+        est.correct_frontal(&mut frontal_y, l0, start);
         let mid_y = 0.5 * (est.plane_points[0].y + est.plane_points[1].y);
         if start {
             st.q_ref.copy_from_slice(&st.obs.q);
@@ -314,7 +314,7 @@ impl FullBodyBalance {
         est.track_pitch_bias(&mut self.y_sagittal, &u, start);
         st.frontal.set_cop_reference(mid_y)?;
         st.frontal.act(&frontal_y, &mut u[..1])?;
-        est.track_roll_bias(&frontal_y, l0, start);
+        est.track_roll_bias(&frontal_y, l0);
         let roll_rate = (geometry.feet == Feet::Flat).then(|| {
             let k = self.y_sagittal.len();
             st.sagittal.applied_estimate()[k]

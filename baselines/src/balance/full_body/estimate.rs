@@ -256,16 +256,18 @@ impl StateEstimate {
     /// bias state of [`super::pitch_bias`] on the frontal loop learnt the wrong sign on the robot,
     /// whose lateral motion the frontal cart-pendulum does not model closely: seeds 0-19, 20 s,
     /// flat 6/20 and geta 10/20 against 9/20 and 15/20 without it.)
-    pub fn correct_frontal(&self, y: &mut [f64; 2], l0: f64) {
+    ///
+    /// `start` (an episode's first step) restarts the estimate at zero.
+    pub fn correct_frontal(&mut self, y: &mut [f64; 2], l0: f64, start: bool) {
+        if start {
+            self.roll = 0.0;
+        }
         y[1] -= l0 * self.roll;
     }
 
     /// Advances the roll-bias low pass with the frontal measurement `y` (corrected by this step's
-    /// bias); `start` restarts it at zero.
-    pub fn track_roll_bias(&mut self, y: &[f64; 2], l0: f64, start: bool) {
-        if start {
-            self.roll = 0.0;
-        }
+    /// bias, see [`Self::correct_frontal`]).
+    pub fn track_roll_bias(&mut self, y: &[f64; 2], l0: f64) {
         let theta = (y[1] - y[0]) / l0 + self.roll;
         self.roll += self.roll_gain * (theta - self.roll);
     }
@@ -520,10 +522,10 @@ mod tests {
             for step in 0..(seconds / c.dt) as usize {
                 let mut y = [x[0], x[0] + l0 * (x[1] + b_roll)];
                 if correct {
-                    est.correct_frontal(&mut y, l0);
+                    est.correct_frontal(&mut y, l0, step == 0);
                 }
                 lqr.act(&y, &mut u).unwrap();
-                est.track_roll_bias(&y, l0, step == 0);
+                est.track_roll_bias(&y, l0);
                 x = &phi * &x + &gamma * u[0];
             }
             (x, est.roll_bias())
