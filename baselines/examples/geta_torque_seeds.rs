@@ -8,8 +8,8 @@
 //! rate (its std, and the rate from the centre's travel over 0.1 s); GD_VT=t prints the fastest
 //! joint every step after t, and each foot's measured and planned (mapping) normal force and
 //! roll moment over it (its lateral COP offset from the ankle);
-//! GD_NOISE_ONLY="orientation,gyro,accel,angle,rate,force,moment" (with the env noise-free) adds `SensorNoise::typical()` times GD_NOISE_SCALE (default 1) on the
-//! listed channels only, the env's noise model applied to the float32 row, to find which channel
+//! GD_NOISE_ONLY="orientation,gyro,accel,angle,rate,force,moment" (with the env noise-free) adds
+//! `SensorNoise::typical()` times GD_NOISE_SCALE (default 1) on the listed channels only, the env's noise model applied to the float32 row, to find which channel
 //! the controller does not tolerate (GD_NOISE_PART=std or bias: only that part); GD_ORIENT_BIAS="x,y,z"
 //! adds a fixed orientation error (rad, pelvis frame).
 //!

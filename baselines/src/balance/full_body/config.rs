@@ -118,10 +118,10 @@ pub struct FullBodyConfig {
     /// The sensor noise the estimator assumes, in units of the env's `sensor_noise` (the levels of
     /// `env_core::sensors::SensorNoise::typical`): it sets the IMU fusion gain (`super::imu`) and
     /// turns on the pitch-bias state (`super::pitch_bias`) and the roll-bias low pass
-    /// (`roll_bias_time`). 0 (the default) takes the orientation
-    /// as sampled. Set it to the env's `sensor_noise`: on noise-free sensors the bias prior reads
-    /// the reset's sole inclination as bias (geta 40 N x 100 ms, seeds 0-19, 20 s: 15/20 at 1,
-    /// 20/20 at 0); on the noisy env, no push, 20 s, seeds 0-9: 6/10 at 1, 3/10 at 0.
+    /// (`roll_bias_time`). 0 (the default) takes the orientation as sampled. Set it to the env's
+    /// `sensor_noise`: on noise-free sensors the bias prior reads the reset's sole inclination as
+    /// bias (geta 40 N x 100 ms, seeds 0-19, 20 s: 15/20 at 1, 20/20 at 0); on the noisy env, no
+    /// push, 20 s, seeds 0-9: 6/10 at 1, 3/10 at 0.
     pub sensor_noise: f64,
     /// Correlation time T (s) of the pitch bias in its observer (`super::pitch_bias`): the bias
     /// is a random walk of intensity 2σ_b²/T, σ_b the assumed orientation bias spread.
