@@ -8,8 +8,16 @@ use env_core::env::{ConfigValue, Env};
 use env_core::envs::CylinderBalance;
 use env_core::model::humanoid::Feet;
 
-/// Seconds the torque loop stays up on the noisy env (seed `seed`, no push), up to `seconds`.
-fn survival(feet: Feet, seed: u64, seconds: f64, config: FullBodyConfig) -> f64 {
+/// Seconds the torque loop stays up (seed `seed`, no push, the env's `sensor_noise` = `noise`), up
+/// to `seconds`; `each_step` sees the controller and the env after each action, before the step.
+fn episode(
+    feet: Feet,
+    seed: u64,
+    seconds: f64,
+    noise: f64,
+    config: FullBodyConfig,
+    mut each_step: impl FnMut(usize, &FullBodyBalance, &CylinderBalance),
+) -> f64 {
     let name = match feet {
         Feet::Flat => "flat",
         Feet::Geta => "geta",
@@ -17,7 +25,7 @@ fn survival(feet: Feet, seed: u64, seconds: f64, config: FullBodyConfig) -> f64 
     let kwargs: Vec<(String, ConfigValue)> = vec![
         ("feet".into(), ConfigValue::Str(name.into())),
         ("push_force".into(), ConfigValue::Float(0.0)),
-        ("sensor_noise".into(), ConfigValue::Float(1.0)),
+        ("sensor_noise".into(), ConfigValue::Float(noise)),
     ];
     let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
     let mut c = FullBodyBalance::for_env(
@@ -40,12 +48,18 @@ fn survival(feet: Feet, seed: u64, seconds: f64, config: FullBodyConfig) -> f64 
             *d = f64::from(*s);
         }
         c.act(&obs, &[step == 0], &mut a).unwrap();
+        each_step(step, &c, &env);
         let out = env.step(&a).unwrap();
         if out.terminated || out.truncated {
             return (step + 1) as f64 * dt;
         }
     }
     seconds
+}
+
+/// Seconds the torque loop stays up on the noisy env (seed `seed`, no push), up to `seconds`.
+fn survival(feet: Feet, seed: u64, seconds: f64, config: FullBodyConfig) -> f64 {
+    episode(feet, seed, seconds, 1.0, config, |_, _, _| {})
 }
 
 /// Seed 6: with the orientation taken as sampled (`sensor_noise = 0` in the controller's config,
@@ -91,50 +105,29 @@ fn flat_feet_hold_where_the_roll_bias_walked_the_frontal_cop_out() {
 
 /// Flat feet, noise-free sensors, no push: the estimate's cylinder roll rate against the world's
 /// over 0.5-2.5 s. The soles' pitch rate, which also carries the sole rocking on the cylinder, missed
-/// it by 0.055 rad/s RMS here; the sagittal loop's observer rate misses it by ~0.003.
+/// it by 0.065 rad/s RMS here; the sagittal loop's observer rate misses it by ~0.003.
 #[test]
 fn flat_cylinder_roll_rate_is_the_loops_not_the_rocking_soles() {
-    let kwargs: Vec<(String, ConfigValue)> = vec![
-        ("feet".into(), ConfigValue::Str("flat".into())),
-        ("push_force".into(), ConfigValue::Float(0.0)),
-    ];
-    let mut env = CylinderBalance::from_kwargs(&kwargs).unwrap();
-    let mut c = FullBodyBalance::for_env(
-        Feet::Flat,
-        0.254,
-        157.0,
-        Control::Torque,
-        ObserveMode::Sensors,
-        1,
-        FullBodyConfig::default(),
-    )
-    .unwrap();
-    env.reset(Some(7)).unwrap();
-    let spec = env.spec();
-    let (od, nj, dt) = (spec.obs_dim(), spec.action_dim, spec.dt);
-    let speed = spec
-        .info_keys
-        .iter()
-        .position(|k| *k == "cylinder_speed")
-        .unwrap();
-    let mut info = vec![0.0; spec.info_keys.len()];
-    let (mut obs32, mut obs, mut a) = (vec![0f32; od], vec![0.0; od], vec![0.0; nj]);
     let (mut err2, mut n) = (0.0, 0.0);
-    for step in 0..(2.5 / dt) as usize {
-        env.observe(&mut obs32);
-        for (d, s) in obs.iter_mut().zip(&obs32) {
-            *d = f64::from(*s);
-        }
-        c.act(&obs, &[step == 0], &mut a).unwrap();
-        let estimated = c.estimate(0).cylinder.omega;
-        env.info(&mut info);
-        if step as f64 * dt > 0.5 {
-            err2 += (estimated - info[speed]).powi(2);
-            n += 1.0;
-        }
-        let out = env.step(&a).unwrap();
-        assert!(!(out.terminated || out.truncated), "fell at step {step}");
-    }
+    let mut info = Vec::new();
+    let t = episode(
+        Feet::Flat,
+        7,
+        2.5,
+        0.0,
+        FullBodyConfig::default(),
+        |step, c, env| {
+            let spec = env.spec();
+            info.resize(spec.info_keys.len(), 0.0);
+            env.info(&mut info);
+            let speed = spec.info_keys.iter().position(|k| *k == "cylinder_speed");
+            if step as f64 * spec.dt > 0.5 {
+                err2 += (c.estimate(0).cylinder.omega - info[speed.unwrap()]).powi(2);
+                n += 1.0;
+            }
+        },
+    );
+    assert_eq!(t, 2.5, "fell at {t} s");
     let rms = (err2 / n).sqrt();
     assert!(rms < 0.01, "roll rate error {rms} rad/s RMS");
 }
