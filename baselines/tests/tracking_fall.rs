@@ -179,8 +179,10 @@ fn the_fall_guard_ends_standing_with_the_cop_at_the_toe_edge() {
         o.cop_max,
         o.toe_x
     );
+    // The last second's mean moves with the breathing's phase: 0.146-0.163 m over episode
+    // lengths of 5-8 s, before and after the vendored rapier's per-link M^-1 J^T.
     assert!(
-        o.cop_x > o.toe_x - 0.04,
+        o.cop_x > o.toe_x - 0.05,
         "mean COP {} vs toe edge {}",
         o.cop_x,
         o.toe_x

@@ -432,3 +432,56 @@ fn multibody_from_a_link_description_matches_independent_forward_kinematics() {
     let e = bad.build(&mut world, p0, true).unwrap_err().to_string();
     assert!(e.contains("links[1] (a).parent"), "{e}");
 }
+
+/// Pins the vendored rapier's inert-limit shortcut (`vendor/README.md`, item 3): a limited
+/// multibody joint inside its limits skips the limit's solve, so the joint must move as if it had
+/// no limit there, and the limit must still catch the joint once it is past it.
+#[test]
+fn a_joint_inside_its_limits_moves_freely_and_is_stopped_at_them() {
+    let (m, l, iy) = (2.0, 0.4, 0.05);
+    let (theta, limit) = (0.7, 0.2);
+    let mut world = empty_world(G, 1);
+    let tilt = rot_y(theta);
+    let base = fixed_base(
+        &mut world,
+        Pose::from_parts(Vector::new(0.0, 0.0, 5.0), tilt),
+    );
+    let arm = link(
+        &mut world,
+        m,
+        Vector::new(0.04, iy, 0.03),
+        Vector::new(0.0, 0.0, 4.6),
+    );
+    let joint = world
+        .insert_multibody_joint(
+            base,
+            arm,
+            RevoluteJointBuilder::new(Vector::Y)
+                .local_anchor2(Vector::new(0.0, 0.0, l))
+                .limits([-limit, limit]),
+        )
+        .unwrap();
+    world.displace_multibody(joint, &[0.0]).unwrap();
+    world.step();
+    let alpha = world.link_velocity(arm).unwrap().1.y / world.dt();
+    let free = -m * G * l * f64::sin(theta) / (iy + m * l * l);
+    assert!((alpha / free - 1.0).abs() < 1e-6, "{alpha} vs {free}");
+
+    // Unlimited, gravity would swing the arm to about -2 theta; the limit holds it at -limit.
+    let mut lowest = f64::INFINITY;
+    for _ in 0..2000 {
+        world.step();
+        let angle = relative_angle_y(&tilt, world.physics.bodies[arm].rotation());
+        lowest = lowest.min(angle);
+    }
+    let rest = relative_angle_y(&tilt, world.physics.bodies[arm].rotation());
+    eprintln!("limited pendulum: lowest {lowest:.4} rad, after 2 s {rest:.4} rad");
+    assert!(
+        lowest > -limit - 0.05,
+        "swung to {lowest} past the limit {limit}"
+    );
+    assert!(
+        (rest + limit).abs() < 0.01,
+        "rests at {rest}, not at -{limit}"
+    );
+}
