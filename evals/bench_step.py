@@ -8,10 +8,12 @@ Full body: ``geta/CylinderBalance-v0`` (25-joint humanoid on a rolling cylinder,
 to MuJoCo's ``Humanoid-v5`` (17 joints, 15 ms steps) with ``terminate_when_unhealthy=False``. Their steps
 differ in length, so the ratio is of simulated seconds per wall second. Both run zero actions with
 termination off (CylinderBalance: fall, foot and travel limits out of reach; MocapTrack: no fall or
-pose-error termination), so the robots fall and lie
-on the floor, as a policy-free benchmark of the physics. Each rate is given per wall second and per CPU
-second of the stepping thread (``time.thread_time``): on a loaded shared machine the CPU ratio moves
-least (evals/reports/step_profile.md).
+pose-error termination), so the robots fall and lie on the floor, as a policy-free benchmark of the
+physics. Rows marked "balanced" time the same env's steps (only ``env.step``) while ``FullBodyBalance``
+keeps the robot standing on the cylinder, the workload of an evaluation or of a policy that balances:
+contacts on the feet alone, no joint at a limit. Each rate is given per wall second and per CPU second
+of the stepping thread (``time.thread_time``): on a loaded shared machine the CPU ratio moves least
+(evals/reports/step_profile.md).
 
 Each env runs the same loop (constant action, reset on episode end) through ``gymnasium.make`` with its
 default wrappers.
@@ -52,6 +54,29 @@ def step_rates(env: gym.Env, steps: int, repeats: int = 3) -> tuple[float, float
                 env.reset()
         wall = max(wall, steps / (time.perf_counter() - t0))
         cpu = max(cpu, steps / (time.thread_time() - c0))
+    return wall, cpu
+
+
+def balanced_sim_rates(env: gym.Env, steps: int, repeats: int = 3) -> tuple[float, float]:
+    """Simulated s per wall s and per CPU s of ``env.step`` alone, under ``FullBodyBalance``'s actions."""
+    dt = env.unwrapped.dt
+    wall, cpu = 0.0, 0.0
+    for r in range(repeats):
+        policy = FullBodyBalance(env)
+        obs, _ = env.reset(seed=r)
+        start = True
+        stepping, stepping_cpu = 0.0, 0.0
+        for _ in range(steps):
+            action, _ = policy.predict(obs, episode_start=np.array([start]))
+            t0, c0 = time.perf_counter(), time.thread_time()
+            obs, _, terminated, truncated, _ = env.step(action)
+            stepping += time.perf_counter() - t0
+            stepping_cpu += time.thread_time() - c0
+            start = terminated or truncated
+            if start:
+                obs, _ = env.reset()
+        wall = max(wall, steps * dt / stepping)
+        cpu = max(cpu, steps * dt / stepping_cpu)
     return wall, cpu
 
 
@@ -97,6 +122,13 @@ def full_body_rows(steps: int) -> None:
         print(
             f"| {env_id} | {kwargs} | {1e3 * dt:.0f} | {rate:,.1f} | {rate / anchor:.2f} "
             f"| {cpu:,.1f} | {cpu / anchor_cpu:.2f} |"
+        )
+    for kwargs in ({"feet": "flat"}, {"feet": "geta"}, {"feet": "geta", "control": "position"}):
+        env = gym.make("geta/CylinderBalance-v0", **kwargs)
+        rate, cpu = balanced_sim_rates(env, steps)
+        print(
+            f"| geta/CylinderBalance-v0, balanced | {kwargs} | {1e3 * env.unwrapped.dt:.0f} | {rate:,.1f} "
+            f"| {rate / anchor:.2f} | {cpu:,.1f} | {cpu / anchor_cpu:.2f} |"
         )
 
 
