@@ -162,15 +162,15 @@ def test_position_control_balances_geta_feet_20_s_after_a_40_newton_push():
 
 GETA_SEED_0_FALLS = pytest.mark.xfail(
     strict=True,
-    reason="geta's episode 0 falls at 2.6 s: the IMU's pitch bias rolls the cylinder 0.21 m before "
-    "the bias state has learnt it",
+    reason="geta's episode 0 falls at 2.6 s: its IMU pitch bias (0.0105 rad, 2.1 sigma) rolls the "
+    "cylinder 0.2 m before the bias state has learnt it",
 )
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("feet", ["flat", pytest.param("geta", marks=GETA_SEED_0_FALLS)])
 def test_balances_60_s_with_default_sensor_noise(feet):
-    # Episodes 0 and 1 of the batch; over 0-9 not every episode holds yet (flat 7/10, geta 9/10,
-    # evals/reports/full_body_push.md).
+    # Episodes 0 and 1 of the batch; not every episode holds yet (torque, seeds 0-29 of the Rust
+    # loop: flat 22/30, geta 29/30, evals/reports/full_body_push.md).
     survived, tilt, _ = run_batch(2, 60.0, feet=feet, push_force=0.0, sensor_noise=1.0)
     assert survived.all(), f"max tilt {tilt}"

@@ -123,9 +123,16 @@ pub struct FullBodyConfig {
     /// bias (geta 40 N x 100 ms, seeds 0-19, 20 s: 15/20 at 1, 20/20 at 0); on the noisy env, no
     /// push, 20 s, seeds 0-9: 6/10 at 1, 3/10 at 0.
     pub sensor_noise: f64,
-    /// Correlation time T (s) of the pitch bias in its observer (`super::pitch_bias`): the bias
-    /// is a random walk of intensity 2σ_b²/T, σ_b the assumed orientation bias spread.
+    /// Correlation time T (s) of the pitch bias in its observer (`super::pitch_bias`) under torque
+    /// control: the bias is a random walk of intensity 2σ_b²/T, σ_b the assumed orientation bias
+    /// spread. A short T learns a large bias before the loop has rolled the cylinder away: on the
+    /// loop's linear model a bias b peaks at θ0 = 42 b at T = 1 s and 30 b at 0.1 s. Measured (default
+    /// noise, no push, 60 s, seeds 0-29): geta 28/30 at 1 s, 29/30 at 0.1; flat 20/30 and 22/30.
     pub pitch_bias_time: f64,
+    /// T under position control. The observer's model takes the loop's input as applied, which
+    /// the servos only approach with a lag, so a short T chases that lag: geta (seeds 0-19, as
+    /// above) 19/20 at 1 s, 4/20 at 0.1 (flat 10/20 and 13/20).
+    pub position_pitch_bias_time: f64,
     /// Spread (rad) of the soles' true inclination at an episode's first step, the prior that
     /// starts the pitch-bias estimate. Over seeds 0-99 of CylinderBalance-v0 (noise-free sensors,
     /// the env's `reset_noise_scale`) the inclination is 0.0005 ± 0.0039 rad on geta feet and
@@ -198,7 +205,8 @@ impl Default for FullBodyConfig {
             },
             pid_feedforward_ramp: 2.0,
             sensor_noise: 0.0,
-            pitch_bias_time: 1.0,
+            pitch_bias_time: 0.1,
+            position_pitch_bias_time: 1.0,
             start_pitch_std: 0.005,
             roll_bias_time: 5.0,
             frontal_q_cop: 1e4,
@@ -216,7 +224,7 @@ impl FullBodyConfig {
     }
 
     /// The names [`Self::set`] accepts.
-    pub const FIELDS: [&'static str; 43] = [
+    pub const FIELDS: [&'static str; 44] = [
         "dt",
         "gravity",
         "kp_joint",
@@ -257,6 +265,7 @@ impl FullBodyConfig {
         "pid_feedforward_ramp",
         "sensor_noise",
         "pitch_bias_time",
+        "position_pitch_bias_time",
         "start_pitch_std",
         "roll_bias_time",
         "frontal_q_cop",
@@ -306,6 +315,7 @@ impl FullBodyConfig {
             "pid_feedforward_ramp" => &mut self.pid_feedforward_ramp,
             "sensor_noise" => &mut self.sensor_noise,
             "pitch_bias_time" => &mut self.pitch_bias_time,
+            "position_pitch_bias_time" => &mut self.position_pitch_bias_time,
             "start_pitch_std" => &mut self.start_pitch_std,
             "roll_bias_time" => &mut self.roll_bias_time,
             "frontal_q_cop" => &mut self.frontal_q_cop,
@@ -379,6 +389,7 @@ impl FullBodyConfig {
             ("flat_r_o", self.flat_r_o),
             ("geta_torque_r", self.geta_torque_r),
             ("pitch_bias_time", self.pitch_bias_time),
+            ("position_pitch_bias_time", self.position_pitch_bias_time),
             ("roll_bias_time", self.roll_bias_time),
             ("frontal_q_cop", self.frontal_q_cop),
             ("pid_sagittal_r", self.pid_sagittal.r),

@@ -157,7 +157,7 @@ impl FullBodyBalance {
         let weights = config.mapping_weights(nj, &ankles, &geometry.effort);
         let mapping = TorqueMapping::new(&geometry.robot, cylinder, config.gravity, weights)?;
         let mut estimate = StateEstimate::new(&geometry);
-        estimate.assume_sensor_noise(&config, &models)?;
+        estimate.assume_sensor_noise(&config, &models, control)?;
         let state = EnvState {
             sagittal: sagittal.clone(),
             frontal,

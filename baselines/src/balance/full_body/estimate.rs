@@ -26,6 +26,7 @@
 //! from the sensors, as the balance loops would be on the robot.
 
 use super::config::FullBodyConfig;
+use super::controller::Control;
 use super::cop::{
     measure_configuration, measure_cop, CopPlane, FootWrench, SimplifiedConfiguration,
 };
@@ -130,12 +131,13 @@ impl StateEstimate {
 
     /// Estimates for the sensor noise of `config` (levels of the env's `sensor_noise`): fuses the
     /// IMU (see [`super::imu`]) and, for a noise with an orientation bias, estimates the pitch bias
-    /// with the sagittal loop's model of `models` (see [`super::pitch_bias`]) and the roll bias
-    /// (see [`Self::correct_frontal`]).
+    /// with the sagittal loop's model of `models` (see [`super::pitch_bias`]) at the bias time of
+    /// `control`, and the roll bias (see [`Self::correct_frontal`]).
     pub fn assume_sensor_noise(
         &mut self,
         config: &FullBodyConfig,
         models: &SimplifiedModels,
+        control: Control,
     ) -> Result<(), ControlError> {
         let noise = SensorNoise::typical().scaled(config.sensor_noise);
         let gain = fusion_gain(noise.orientation.std, noise.angular_velocity.std, config.dt);
@@ -157,7 +159,11 @@ impl StateEstimate {
         } else {
             DEFAULT_R_O
         };
-        let q_bias = 2.0 * s_b * s_b / config.pitch_bias_time;
+        let bias_time = match control {
+            Control::Torque => config.pitch_bias_time,
+            Control::Position => config.position_pitch_bias_time,
+        };
+        let q_bias = 2.0 * s_b * s_b / bias_time;
         self.pitch_bias = Some(PitchBiasObserver::new(
             &a,
             &b,
@@ -515,7 +521,8 @@ mod tests {
         let (phi, gamma) = discretize_zoh(&a, &b, c.dt).unwrap();
         let mut run = |correct: bool, seconds: f64| {
             let mut est = StateEstimate::new(&geometry);
-            est.assume_sensor_noise(&config, &models).unwrap();
+            est.assume_sensor_noise(&config, &models, Control::Torque)
+                .unwrap();
             lqr.reset(None).unwrap();
             let mut x = DVector::zeros(4);
             let mut u = [0.0];

@@ -96,8 +96,9 @@ mod tests {
     use env_core::sim::models::{GetaFoot, PlanarModel};
 
     /// The geta torque loop (the controller's weights) on its own linear model, sampled at 2 ms,
-    /// with a constant bias on the measured θ0: θ0 at the end of `seconds`, and b̂.
-    fn run(bias: f64, correct: bool, seconds: f64) -> (f64, f64) {
+    /// with a constant bias on the measured θ0 and the bias's correlation time `bias_time`: θ0 at
+    /// the end of `seconds`, b̂, and the largest |θ0| on the way.
+    fn run(bias: f64, correct: bool, seconds: f64, bias_time: f64) -> (f64, f64, f64) {
         let g = HumanoidGeometry::humanoid(Feet::Geta);
         let cyl = CylinderParams::solid(0.254, 157.0).unwrap();
         let models = SimplifiedModels::derive(&g, &cyl, 9.81);
@@ -108,7 +109,7 @@ mod tests {
         c.q[(3, 3)] = 10.0;
         let mut lqr = LqrBalance::geta(&model, &c).unwrap();
         lqr.reset(None).unwrap();
-        let q_b = 2.0 * 0.005 * 0.005 / 1.0;
+        let q_b = 2.0 * 0.005 * 0.005 / bias_time;
         let r_o = DMatrix::identity(3, 3) * DEFAULT_R_O;
         let mut obs = PitchBiasObserver::new(&a, &b, &c.q_o, &r_o, q_b, c.dt).unwrap();
         obs.reset(&[bias, 0.0, 0.0], 0.0);
@@ -116,6 +117,7 @@ mod tests {
         let mut x = DVector::zeros(6);
         let mut u = [0.0; 2];
         let mut b_hat = 0.0;
+        let mut peak = 0.0f64;
         for _ in 0..(seconds / c.dt) as usize {
             let raw = [x[0] + bias, x[1], x[2]];
             let y = [raw[0] - if correct { b_hat } else { 0.0 }, raw[1], raw[2]];
@@ -123,8 +125,9 @@ mod tests {
             obs.update(&raw, &u);
             b_hat = obs.bias();
             x = &phi * &x + &gamma * DVector::from_row_slice(&u);
+            peak = peak.max(x[0].abs());
         }
-        (x[0], b_hat)
+        (x[0], b_hat, peak)
     }
 
     /// Without the bias state the loop settles at θ0 ≈ −62 b (the cylinder rolled 0.3 rad for the
@@ -133,9 +136,27 @@ mod tests {
     #[test]
     fn the_bias_state_removes_the_loops_offset_from_a_pitch_bias() {
         let bias = 0.005;
-        let (theta0, _) = run(bias, false, 60.0);
+        let (theta0, _, _) = run(bias, false, 60.0, 1.0);
         assert!((theta0 / bias + 62.5).abs() < 1.0, "{}", theta0 / bias);
-        let (theta0, b_hat) = run(bias, true, 60.0);
+        let (theta0, b_hat, _) = run(bias, true, 60.0, 1.0);
+        assert!(theta0.abs() < 0.1 * bias, "θ0 {theta0}");
+        assert!((b_hat - bias).abs() < 0.05 * bias, "b̂ {b_hat}");
+    }
+
+    /// The torque default's shorter correlation time (`FullBodyConfig::pitch_bias_time`) learns
+    /// the bias with a smaller excursion of the cylinder: a 2σ bias (0.0105 rad, episode 0 of
+    /// CylinderBalance-v0 with `sensor_noise=1`) peaks at θ0 = 42 b at T = 1 s and 30 b at 0.1 s.
+    #[test]
+    fn a_shorter_bias_time_learns_the_bias_with_less_roll() {
+        let bias = 0.0105;
+        let (_, _, slow) = run(bias, true, 20.0, 1.0);
+        let (theta0, b_hat, fast) = run(bias, true, 20.0, 0.1);
+        assert!((slow / bias - 42.5).abs() < 1.0, "T = 1 s: {}", slow / bias);
+        assert!(
+            (fast / bias - 30.1).abs() < 1.0,
+            "T = 0.1 s: {}",
+            fast / bias
+        );
         assert!(theta0.abs() < 0.1 * bias, "θ0 {theta0}");
         assert!((b_hat - bias).abs() < 0.05 * bias, "b̂ {b_hat}");
     }
