@@ -323,7 +323,8 @@ class FullBodyBalance:
             that lists the known ones.
             ``sensor_noise``, the noise the estimator assumes, defaults to the env's own
             ``sensor_noise`` kwarg: its IMU fusion and pitch- and roll-bias estimates run only on
-            noisy sensors.
+            noisy sensors. ``pitch_bias_time`` (0.1 s, torque control) and
+            ``position_pitch_bias_time`` (1 s) are the pitch-bias state's correlation times.
     """
 
     def __init__(self, env, config: dict[str, float] | None = None):
