@@ -70,6 +70,14 @@ NOTES = [
     "pivots on its ball (its toe corners move faster than 1 m/s, so the reference drops that contact) "
     "while the right foot steps, and from 0.35 s the only support is the left toe edge (residual "
     "0.7-1.2 m g): a stepping motion, not an in-place one.",
+    "The references are not dynamically feasible for this robot as retargeted: the centre of pressure "
+    "their centroidal momentum rate demands (`cargo run --release -p baselines --example track_diag -- "
+    "CLIP cop 5`) lies outside the reference's own support in 220 of cmu_02_05's 927 frames (up to 0.226 "
+    "m outside; its COM in 33), 231 of cmu_05_12's 677, 43 of deepmimic_punch's 65, 109 of cmu_07_02's "
+    "164 and 16 of deepmimic_walk's 39 (the last four counts include frames with no sole within 5 mm of "
+    "the floor). No tracker follows such frames as given; a balance filter of the reference (its COM "
+    "moved so that the demanded COP stays in the support, the planted legs re-solved) is the next step, "
+    "not started.",
 ]
 
 
