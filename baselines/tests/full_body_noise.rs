@@ -86,8 +86,9 @@ fn the_raw_orientation_falls_on_the_same_seed() {
 
 /// Flat feet, seed 20: without the roll-bias low pass (`roll_bias_time` = 1e9 s) the episode's
 /// roll bias walks the frontal loop's COP out until the world diverges at 3.89 s (3.41 s before
-/// the vendored rapier's contact rows changed rounding); with it the robot holds (8 s measured). (Seeds 3 and 22, which fell at 3.12 s and 2.95 s before the flat roll-rate fix
-/// and the frontal COP weight, hold either way now.)
+/// the vendored rapier's contact rows changed rounding); with it the robot holds (8 s measured).
+/// (Seeds 3 and 22, which fell at 3.12 s and 2.95 s before the flat roll-rate fix and the frontal
+/// COP weight, hold either way now.)
 #[test]
 fn flat_feet_hold_where_the_roll_bias_walked_the_frontal_cop_out() {
     let config = FullBodyConfig {

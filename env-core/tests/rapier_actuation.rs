@@ -46,30 +46,44 @@ fn relative_angle_y(a: &Rotation, b: &Rotation) -> f64 {
     2.0 * q.y.atan2(q.w)
 }
 
+/// A fixed base tilted by `theta` about y at 5 m, and an arm (mass `m`, inertia y `iy`) hanging
+/// from it on a revolute joint about y at distance `l` above the arm's centre of mass, at rest at
+/// zero angle: (base, arm, joint).
+fn tilted_pendulum(
+    world: &mut World,
+    (m, l, iy): (f64, f64, f64),
+    theta: f64,
+    joint: RevoluteJointBuilder,
+) -> (RigidBodyHandle, RigidBodyHandle, MultibodyJointHandle) {
+    let base = fixed_base(
+        world,
+        Pose::from_parts(Vector::new(0.0, 0.0, 5.0), rot_y(theta)),
+    );
+    let arm = link(
+        world,
+        m,
+        Vector::new(0.04, iy, 0.03),
+        Vector::new(0.0, 0.0, 4.6),
+    );
+    let joint = world
+        .insert_multibody_joint(base, arm, joint.local_anchor2(Vector::new(0.0, 0.0, l)))
+        .unwrap();
+    world.displace_multibody(joint, &[0.0]).unwrap();
+    (base, arm, joint)
+}
+
 #[test]
 fn pendulum_acceleration_from_rest_matches_the_analytic_value() {
     let (m, l, iy) = (2.0, 0.4, 0.05);
     let theta = 0.7;
     for (command, limit) in [(3.0, 100.0), (5.0, 1.0), (-5.0, 1.0)] {
         let mut world = empty_world(G, 1);
-        let base = fixed_base(
+        let (base, arm, _) = tilted_pendulum(
             &mut world,
-            Pose::from_parts(Vector::new(0.0, 0.0, 5.0), rot_y(theta)),
+            (m, l, iy),
+            theta,
+            RevoluteJointBuilder::new(Vector::Y),
         );
-        let arm = link(
-            &mut world,
-            m,
-            Vector::new(0.04, iy, 0.03),
-            Vector::new(0.0, 0.0, 4.6),
-        );
-        let joint = world
-            .insert_multibody_joint(
-                base,
-                arm,
-                RevoluteJointBuilder::new(Vector::Y).local_anchor2(Vector::new(0.0, 0.0, l)),
-            )
-            .unwrap();
-        world.displace_multibody(joint, &[0.0]).unwrap();
         let mut actuators = Actuators::new();
         actuators
             .add(ActuatedAxis {
@@ -442,26 +456,12 @@ fn a_joint_inside_its_limits_moves_freely_and_is_stopped_at_them() {
     let (theta, limit) = (0.7, 0.2);
     let mut world = empty_world(G, 1);
     let tilt = rot_y(theta);
-    let base = fixed_base(
+    let (_, arm, _) = tilted_pendulum(
         &mut world,
-        Pose::from_parts(Vector::new(0.0, 0.0, 5.0), tilt),
+        (m, l, iy),
+        theta,
+        RevoluteJointBuilder::new(Vector::Y).limits([-limit, limit]),
     );
-    let arm = link(
-        &mut world,
-        m,
-        Vector::new(0.04, iy, 0.03),
-        Vector::new(0.0, 0.0, 4.6),
-    );
-    let joint = world
-        .insert_multibody_joint(
-            base,
-            arm,
-            RevoluteJointBuilder::new(Vector::Y)
-                .local_anchor2(Vector::new(0.0, 0.0, l))
-                .limits([-limit, limit]),
-        )
-        .unwrap();
-    world.displace_multibody(joint, &[0.0]).unwrap();
     world.step();
     let alpha = world.link_velocity(arm).unwrap().1.y / world.dt();
     let free = -m * G * l * f64::sin(theta) / (iy + m * l * l);
