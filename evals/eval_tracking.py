@@ -1,17 +1,18 @@
 """The chapter-4 SOCP tracker on shipped clips of ``geta/MocapTrack-v0`` (issue 5).
 
 For each clip, tracked from its first frame to its end or a fall (``geta.baselines.track_clip``, all in
-Rust), without and with the fall guard of §4.6.4 (blending toward the clip's first frame): how far it
-got, the RMS joint-angle and root errors, and per foot the RMS difference between the optimized contact
-wrench (step 1's w*) and the simulated one (rapier's floor contact impulses), as a fraction of body
-weight. Writes ``evals/reports/tracking.md`` and ``evals/reports/tracking_wrench.png`` (the left foot's
-six wrench components over time, optimized red and simulated blue, like the dissertation's Fig. 4.8).
-Plots are drawn with Pillow (a dependency of imageio, in the test extra).
+Rust), on the kinematic retarget or the balanced reference (``balance_reference``), with or without step
+1's preload (``min_link_load``) and the fall guard of §4.6.4 (blending toward the clip's first frame): how
+far it got, the RMS joint-angle and root errors, and per foot the RMS difference between the optimized
+contact wrench (step 1's w*) and the simulated one (rapier's floor contact impulses), as a fraction of
+body weight. The closed loop is chaotic (the float32 rounding of the observation alone moves a fall by
+seconds), so each setting also runs at five floor frictions, 0.8-1.2, and the table gives their median
+reached time and how many reached the clip's end. Writes ``evals/reports/tracking.md`` and
+``evals/reports/tracking_wrench.png`` (the left foot's six wrench components over time, optimized red and
+simulated blue, like the dissertation's Fig. 4.8). Plots are drawn with Pillow (a dependency of imageio,
+in the test extra).
 
     python evals/eval_tracking.py [--solver algorithm1|clarabel] [--clips cmu_02_05 ...]
-
-The reached times before this rerun (same clips, before the retargeting fixes of issue 5) are kept in
-``BEFORE`` for the report.
 """
 
 from __future__ import annotations
@@ -30,16 +31,17 @@ import geta
 CLIPS = ["cmu_02_05", "cmu_05_12", "deepmimic_punch", "cmu_07_02", "deepmimic_walk"]
 COMPONENTS = ["f_x", "f_y", "f_z", "m_x", "m_y", "m_z"]
 REPORTS = pathlib.Path(__file__).parent / "reports"
-# Reached times (s) of the previous report (evals/reports/tracking.md at f48f8c1), no guard.
-# (fall guard, moment weight): the dissertation's tracker, with the guard, and with a lighter moment too.
-SETTINGS = [(False, 1.0), (True, 1.0), (True, 0.2)]
-BEFORE = {
-    "cmu_02_05": 1.16,
-    "cmu_05_12": 1.23,
-    "deepmimic_punch": 0.62,
-    "cmu_07_02": 0.27,
-    "deepmimic_walk": 0.95,
-}
+# (reference, preload, fall guard, moment weight): the dissertation's tracker on the kinematic retarget,
+# alone and in the previous report's best survival setting; then the default tracker (balanced reference,
+# 5% preload) alone, with the guard, and with the guard and a lighter moment.
+SETTINGS = [
+    ("kinematic", 0.0, False, 1.0),
+    ("kinematic", 0.0, True, 0.2),
+    ("balanced", 0.05, False, 1.0),
+    ("balanced", 0.05, True, 1.0),
+    ("balanced", 0.05, True, 0.2),
+]
+FRICTIONS = [0.8, 0.9, 1.0, 1.1, 1.2]
 
 
 # Diagnosis of the rerun after issue 5's retargeting fixes, from
@@ -70,14 +72,25 @@ NOTES = [
     "pivots on its ball (its toe corners move faster than 1 m/s, so the reference drops that contact) "
     "while the right foot steps, and from 0.35 s the only support is the left toe edge (residual "
     "0.7-1.2 m g): a stepping motion, not an in-place one.",
-    "The references are not dynamically feasible for this robot as retargeted: the centre of pressure "
-    "their centroidal momentum rate demands (`cargo run --release -p baselines --example track_diag -- "
-    "CLIP cop 5`) lies outside the reference's own support in 220 of cmu_02_05's 927 frames (up to 0.226 "
-    "m outside; its COM in 33), 231 of cmu_05_12's 677, 43 of deepmimic_punch's 65, 109 of cmu_07_02's "
-    "164 and 16 of deepmimic_walk's 39 (the last four counts include frames with no sole within 5 mm of "
-    "the floor). No tracker follows such frames as given; a balance filter of the reference (its COM "
-    "moved so that the demanded COP stays in the support, the planted legs re-solved) is the next step, "
-    "not started.",
+    "The kinematic retargets are not dynamically feasible for this robot: the centre of pressure their "
+    "centroidal momentum rate demands (`Reference.demands()`, or `cargo run --release -p baselines --example "
+    "track_diag -- CLIP cop [--raw]`) lies outside their own support in 301 of cmu_02_05's 927 frames (up to "
+    "0.54 m), 307 of cmu_05_12's 677, 45 of deepmimic_punch's 65, 119 of cmu_07_02's 164 and 16 of "
+    "deepmimic_walk's 39. The balance filter (`env_core::mocap::balance`, the env's default "
+    "`balance_reference=True`) moves the pelvis by the cart-table model's answer (at most 10 cm, feet held "
+    "by their legs): cmu_02_05 then has 10 frames outside, by at most 1.9 cm, and its planted feet move by "
+    "at most 2.3 mm. The others keep 166 (cmu_05_12: one heel edge, its legs at their limits), 43-49 "
+    "(punch), 96 (07_02) and 11 (walk): their support is one edge or point, or none.",
+    "Step 1's preload (`TrackerConfig::min_link_load`, 5% of the weight on each contact link, spread over "
+    "its vertices): without it step 1 unloads a planted foot whenever the desired COP lies under the other "
+    "(cmu_02_05 at 0.86-0.92 s: the left foot at 0.000 m g, lifted in the simulation). Over 11 floor "
+    "frictions 0.75-1.25 on cmu_02_05's balanced reference the unguarded tracker fell at a median 1.80 s "
+    "without it and 4.25 s with it; guarded (m = 1), 1 and 9 of 11 runs reached the end. A preload only "
+    "on the links step 1 left light, or only of their deficit, reached 3 of 11. The filter alone did not "
+    "help (median 1.80 s unguarded against 1.65 s on the kinematic retarget); the preload alone neither "
+    "(1.92 s): the two together do.",
+    "The preload costs the support's edges: the §4.6.4 extreme pose, whose COP must reach the toe edge, "
+    "falls with it and stands without (its test sets `min_link_load = 0`).",
 ]
 
 
@@ -126,14 +139,26 @@ def main() -> None:
     REPORTS.mkdir(exist_ok=True)
     rows, runs = [], {}
     for clip in args.clips:
-        for guard, moment in SETTINGS:
-            start = time.perf_counter()
-            run = geta.baselines.track_clip(
-                solver=args.solver, fall_guard=guard, moment_weight=moment, clip=clip
-            )
-            wall = time.perf_counter() - start
-            runs[clip, guard, moment] = run
+        for reference, preload, guard, moment in SETTINGS:
+            reached_all = []
+            for friction in FRICTIONS:
+                start = time.perf_counter()
+                run = geta.baselines.track_clip(
+                    solver=args.solver,
+                    fall_guard=guard,
+                    moment_weight=moment,
+                    min_link_load=preload,
+                    clip=clip,
+                    friction=friction,
+                    balance_reference=reference == "balanced",
+                )
+                if friction == 1.0:
+                    wall, shown = time.perf_counter() - start, run
+                reached_all.append(run["time"][-1])
+            run = shown
+            runs[clip, reference, preload, guard, moment] = run
             reached = run["time"][-1]
+            ends = sum(t >= run["clip_duration"] - 0.01 for t in reached_all)
             wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
             joint = np.sqrt(np.mean(run["joint_error"] ** 2))
             root = np.sqrt(np.mean(run["root_error"] ** 2))
@@ -148,15 +173,17 @@ def main() -> None:
                 ended = "diverged"
             guarded = f"{np.mean(run['guard_weight'] > 0.5):.2f}" if guard else "off"
             rows.append(
-                f"| {clip} | {run['clip_duration']:.2f} | {BEFORE.get(clip, float('nan')):.2f} "
-                f"| {guarded} | {moment} | {reached:.2f} | {ended} | {joint:.3f} | {root:.3f} "
-                f"| {feet} | {wall:.1f} |"
+                f"| {clip} | {run['clip_duration']:.2f} | {reference} | {preload} | {guarded} | {moment} "
+                f"| {reached:.2f} | {ended} | {np.median(reached_all):.2f} | {ends}/{len(FRICTIONS)} "
+                f"| {joint:.3f} | {root:.3f} | {feet} | {wall:.1f} |"
             )
             print(rows[-1], flush=True)
     first = args.clips[0]
+    plotted = SETTINGS[3]
     plot_wrench(
-        runs[(first, *SETTINGS[-1])],
-        f"{first}: left foot, optimized vs simulated ({args.solver}, guard, m = {SETTINGS[-1][1]})",
+        runs[(first, *plotted)],
+        f"{first}: left foot, optimized vs simulated ({args.solver}, {plotted[0]} reference, "
+        f"preload {plotted[1]}, guard, m = {plotted[3]})",
         REPORTS / "tracking_wrench.png",
     )
     lines = [
@@ -164,17 +191,20 @@ def main() -> None:
         "",
         f"Solver `{args.solver}`, default `TrackerConfig` (kp 100, kd 20, mu 0.8, torque weight 1, "
         "1 cm sole margin), "
-        "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. Errors are RMS over the steps run; "
-        "the wrench columns give the largest component RMS of optimized minus simulated wrench per foot "
-        "(forces / moments about the ankle), as a fraction of body weight (m g, and m g · 1 m). "
-        "`before` is the reached time of the previous report; `guard` is off, or the fraction of steps "
-        "with the fall guard's blend weight above 0.5 (the robot then tracks the clip's first frame "
-        "rather than the clip); `m` is step 1's moment weight (`TrackerConfig::moment_weight`, 1 the "
-        "dissertation's norm). Wrench RMS includes the falling steps at the end.",
+        "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. `reference` is the kinematic "
+        "retarget or the balanced one (the env's default); `preload` is step 1's `min_link_load` (0.05 the "
+        "default, 0 the dissertation's step 1); `guard` is off, or the fraction of steps with the fall "
+        "guard's blend weight above 0.5 (the robot then tracks the clip's first frame rather than the "
+        "clip); `m` is step 1's moment weight (`TrackerConfig::moment_weight`, 1 the dissertation's norm). "
+        "`reached` and the columns after `ends` are the run at floor friction 1 (the env's default): "
+        "errors are RMS over the steps run, and the wrench columns give the largest component RMS of "
+        "optimized minus simulated wrench per foot (forces / moments about the ankle) as a fraction of "
+        "body weight (m g, and m g · 1 m), falling steps included. `median` and `ends` are over the "
+        "frictions 0.8, 0.9, 1.0, 1.1 and 1.2.",
         "",
-        "| clip | duration (s) | before (s) | guard | m | reached (s) | ended | joint RMS (rad) "
-        "| root RMS (m) | left force / moment | right force / moment | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| clip | duration (s) | reference | preload | guard | m | reached (s) | ended | median (s) | ends "
+        "| joint RMS (rad) | root RMS (m) | left force / moment | right force / moment | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"![left-foot wrench of {first}](tracking_wrench.png)",

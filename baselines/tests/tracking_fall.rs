@@ -83,10 +83,13 @@ fn track(guarded: bool, seconds: f64) -> Outcome {
         contacts: &faces,
     };
     // The main reference is a 0.3 rad step away: lower gains than the tracking default keep the
-    // step's accelerations within the torque limits (critically damped at 5 rad/s).
+    // step's accelerations within the torque limits (critically damped at 5 rad/s). The COP must
+    // reach the toe edge, which the default preload keeps 10% of the weight behind (the guarded
+    // robot then fell), so this is the dissertation's step 1.
     let config = TrackerConfig {
         kp: 25.0,
         kd: 10.0,
+        min_link_load: 0.0,
         ..TrackerConfig::default()
     };
     let mut tracker = Tracker::new(&robot, &FEET_LINKS, config).unwrap();

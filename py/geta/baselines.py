@@ -222,6 +222,8 @@ class SOCPTracker:
         fall_guard: blend the reference toward the clip's first frame when the centre of mass heads out of
             the support polygon (§4.6.4), the guard of ``track_clip``.
         moment_weight: step 1's weight of the base moment against its force, as in ``track_clip``.
+        min_link_load: the least fraction of the robot's weight each contact link carries, as in
+            ``track_clip``.
     """
 
     def __init__(
@@ -231,6 +233,7 @@ class SOCPTracker:
         minimize: str | None = None,
         fall_guard: bool = False,
         moment_weight: float = 1.0,
+        min_link_load: float = 0.05,
     ):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != "geta/MocapTrack-v0":
@@ -244,6 +247,7 @@ class SOCPTracker:
             minimize=minimize,
             fall_guard=fall_guard,
             moment_weight=float(moment_weight),
+            min_link_load=float(min_link_load),
         )
         self.num_envs = num_envs
 
@@ -273,6 +277,7 @@ def track_clip(
     minimize: str | None = None,
     fall_guard: bool = False,
     moment_weight: float = 1.0,
+    min_link_load: float = 0.05,
     **env_kwargs,
 ) -> dict[str, Any]:
     """Tracks one clip of ``geta/MocapTrack-v0(**env_kwargs)`` from its first frame to its end (or a fall)
@@ -280,6 +285,8 @@ def track_clip(
     first frame when the centre of mass heads out of the support polygon (§4.6.4); ``guard_weight`` records
     the blend (0: the clip, 1: the safe pose). ``moment_weight`` weighs the base moment against its force in
     step 1's norm (1: the dissertation's; below 1 an infeasible target keeps more of its force).
+    ``min_link_load`` is the least fraction of the robot's weight each link in contact carries (a preload
+    under step 1's forces, so a planted foot is not unloaded and lifted; 0 for the dissertation's step 1).
 
     Returns per-step arrays ``time`` (reference time), ``joint_error`` (RMS, rad), ``root_error`` (m),
     ``root_angle`` (rad), ``optimized`` and ``simulated`` foot wrenches (steps × 2 × 6: left/right,
@@ -287,7 +294,12 @@ def track_clip(
     ``planted`` (steps × 2, the reference contact), and ``fell``, ``clip_duration`` and ``weight`` (m g, N).
     """
     return _native.track_clip(
-        env_kwargs, solver=solver, minimize=minimize, fall_guard=fall_guard, moment_weight=moment_weight
+        env_kwargs,
+        solver=solver,
+        minimize=minimize,
+        fall_guard=fall_guard,
+        moment_weight=moment_weight,
+        min_link_load=min_link_load,
     )
 
 

@@ -5,8 +5,9 @@
 use std::path::Path;
 
 use env_core::mocap::{
-    self, asf::AmcOptions, bvh::BvhOptions, clips, ContactOptions, CorrectionOptions, JointMap,
-    LoadOptions, MocapError, Motion, Pose, PoseRates, Reference, RetargetOptions,
+    self, asf::AmcOptions, bvh::BvhOptions, clips, BalanceOptions, ContactOptions,
+    CorrectionOptions, JointMap, LoadOptions, MocapError, Motion, Pose, PoseRates, Reference,
+    RetargetOptions,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -227,21 +228,24 @@ impl PyMotion {
 
     /// The reference trajectory of this motion on a robot (`"geta"`, `"geta_feet"` or a URDF path
     /// with the humanoid's link names), as `geta/MocapTrack-v0` tracks it; see `Reference`.
-    #[pyo3(signature = (robot = "geta"))]
-    fn retarget(&self, robot: &str) -> PyResult<PyReference> {
+    /// `balance` runs the balance filter (the pelvis moved so the demanded centre of pressure
+    /// stays 2 cm inside the support; `MocapTrack-v0`'s `balance_reference`).
+    #[pyo3(signature = (robot = "geta", balance = true))]
+    fn retarget(&self, py: Python<'_>, robot: &str, balance: bool) -> PyResult<PyReference> {
         let r = env_core::envs::tracking_robot(robot)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let inner = mocap::retarget(
-            &self.inner,
-            &r,
-            &JointMap::geta(),
-            &RetargetOptions::default(),
-        )
-        .map_err(err)?;
+        let options = RetargetOptions {
+            balance: balance.then(BalanceOptions::default),
+            ..RetargetOptions::default()
+        };
+        let inner = py
+            .detach(|| mocap::retarget(&self.inner, &r, &JointMap::geta(), &options))
+            .map_err(err)?;
         Ok(PyReference {
             inner,
             nq: r.nq,
             nv: r.nv,
+            robot: r,
         })
     }
 
@@ -308,6 +312,8 @@ pub struct PyReference {
     inner: Reference,
     nq: usize,
     nv: usize,
+    /// The robot it was retargeted onto, for its dynamics.
+    robot: env_core::model::Robot,
 }
 
 #[pymethods]
@@ -362,6 +368,43 @@ impl PyReference {
     /// 2 edge, 3 face, `geta.mocap.CONTACT_STATES[code]`).
     fn contacts(&self, t: f64) -> Vec<u8> {
         self.inner.contacts(t).iter().map(|&c| c as u8).collect()
+    }
+
+    /// What each frame asks of the ground, from the reference's centroidal momentum rate: a dict
+    /// of `com` (F, 3), the demanded centre of pressure `cop` (F, 2; NaN where the motion needs
+    /// no upward force), `normal_force` (F,; over the robot's weight) and `distance` (F,; the
+    /// COP's signed distance in m to the support of the sole corners lower than `support_height`,
+    /// positive outside, inf without support).
+    #[pyo3(signature = (support_height = 0.005))]
+    fn demands<'py>(&self, py: Python<'py>, support_height: f64) -> PyResult<Bound<'py, PyDict>> {
+        if !(support_height.is_finite() && support_height > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "support_height must be a finite height > 0 m, got {support_height}"
+            )));
+        }
+        let d = py
+            .detach(|| self.inner.demands(&self.robot, support_height))
+            .map_err(err)?;
+        let nf = d.len();
+        let out = PyDict::new(py);
+        out.set_item(
+            "com",
+            Array2::from_shape_fn((nf, 3), |(k, i)| d[k].com[i]).into_pyarray(py),
+        )?;
+        out.set_item(
+            "cop",
+            Array2::from_shape_fn((nf, 2), |(k, i)| d[k].cop.map_or(f64::NAN, |p| p[i]))
+                .into_pyarray(py),
+        )?;
+        out.set_item(
+            "normal_force",
+            Array1::from_shape_fn(nf, |k| d[k].normal_force).into_pyarray(py),
+        )?;
+        out.set_item(
+            "distance",
+            Array1::from_shape_fn(nf, |k| d[k].distance).into_pyarray(py),
+        )?;
+        Ok(out)
     }
 }
 

@@ -64,9 +64,11 @@ impl PySocpTrackerPolicy {
 
 #[pymethods]
 impl PySocpTrackerPolicy {
-    /// `fall_guard` and `moment_weight` as in `track_clip`, which runs the same guard.
+    /// `fall_guard`, `moment_weight` and `min_link_load` as in `track_clip`, which runs the same
+    /// guard.
     #[new]
-    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0))]
+    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         env_kwargs: &Bound<'_, PyDict>,
         num_envs: usize,
@@ -74,10 +76,12 @@ impl PySocpTrackerPolicy {
         minimize: Option<&str>,
         fall_guard: bool,
         moment_weight: f64,
+        min_link_load: f64,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
         let config = TrackerConfig {
             moment_weight,
+            min_link_load,
             ..config(solver, minimize)?
         };
         config.validate().map_err(value_error)?;
@@ -138,9 +142,10 @@ impl PySocpTrackerPolicy {
 /// of per-step arrays (time, joint_error, root_error, root_angle, optimized and simulated foot
 /// wrenches (steps × 2 × 6), planted (steps × 2), guard_weight) and fell, clip_duration, weight;
 /// `fall_guard` blends toward the clip's first frame when the robot would tip (§4.6.4), and
-/// `moment_weight` weighs the base moment in step 1's norm (`TrackerConfig::moment_weight`).
+/// `moment_weight` weighs the base moment in step 1's norm (`TrackerConfig::moment_weight`), and
+/// `min_link_load` is each contact link's least share of the weight (`TrackerConfig::min_link_load`).
 #[pyfunction]
-#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0))]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05))]
 fn track_clip<'py>(
     py: Python<'py>,
     env_kwargs: &Bound<'py, PyDict>,
@@ -148,10 +153,12 @@ fn track_clip<'py>(
     minimize: Option<&str>,
     fall_guard: bool,
     moment_weight: f64,
+    min_link_load: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
     let config = TrackerConfig {
         moment_weight,
+        min_link_load,
         ..config(solver, minimize)?
     };
     config.validate().map_err(value_error)?;

@@ -61,6 +61,28 @@ def test_rgb_array_frames_show_the_robot_and_its_reference_ghost():
     assert frame.std() > 5.0
 
 
+def test_the_balance_filter_brings_the_demanded_cop_into_the_support_and_the_env_tracks_it():
+    motion = geta.mocap.load("cmu_02_05")
+    raw, balanced = motion.retarget("geta", balance=False), motion.retarget("geta")
+    d_raw, d = raw.demands(), balanced.demands()
+    assert d["com"].shape == (raw.num_frames, 3) and d["cop"].shape == (raw.num_frames, 2)
+    # A standing clip needs the ground's push in every frame; about its weight on average.
+    assert np.isfinite(d["cop"]).all() and 0.95 < d["normal_force"].mean() < 1.05
+    # Rust's test pins 301 frames outside before the filter and 10 after.
+    assert (d_raw["distance"] > 0).sum() > 250
+    assert (d["distance"] > 0).sum() < 20
+    env = gym.make(ENV, clip="cmu_02_05", start="beginning")
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs[:30], balanced.frames()[0][0, 2:], atol=1e-6)
+    raw_env = gym.make(ENV, clip="cmu_02_05", start="beginning", balance_reference=False)
+    raw_obs, _ = raw_env.reset(seed=0)
+    np.testing.assert_allclose(raw_obs[:30], raw.frames()[0][0, 2:], atol=1e-6)
+    with pytest.raises(ValueError, match="support_height"):
+        balanced.demands(support_height=-1.0)
+    with pytest.raises(ValueError, match="balance_reference"):
+        gym.make(ENV, balance_reference="yes")
+
+
 def test_a_retargeted_reference_matches_the_env_and_names_missing_links(tmp_path):
     reference = geta.mocap.load("deepmimic_walk").retarget("geta")
     q, v, a = reference.frames()

@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use env_core::dynamics::{
     center_of_mass, com_jacobian, crba, forward_kinematics, jacobian, jdot_qdot, link_pose,
-    nonlinear_effects, Data,
+    nonlinear_effects, Data, STANDARD_GRAVITY,
 };
 use env_core::mocap::ContactState;
 use env_core::model::{Robot, BASE_NQ, BASE_NV};
@@ -74,6 +74,18 @@ pub struct TrackerConfig {
     pub spread_forces: bool,
     /// Contact vertices sit this far (m) inside the sole's edges ([`ContactLink::new`]).
     pub sole_margin: f64,
+    /// Each link in contact carries at least this fraction of the robot's weight (at most half
+    /// the desired normal force shared among the links), spread evenly over its vertices. Step 1
+    /// then fits the rest of w_d: `f = f₀ + f′` with `f′` in the cones, so `f` is in them too
+    /// (`‖f_t‖ ≤ μ f′₁ ≤ μ f₁`). Without it step 1 unloads a planted foot whenever the desired COP
+    /// lies under the other, and an unloaded foot lifts on the model's errors. On cmu_02_05's
+    /// balanced reference at floor frictions 0.75-1.25 (11 runs) the robot fell at a median
+    /// 1.80 s at 0 and 4.25 s at 0.05; with the fall guard 1 and 9 of 11 runs reached the clip's
+    /// end. Putting the preload only on the links step 1 left lighter, or only their deficit,
+    /// did worse (3 of 11): the even share also keeps each sole's COP off its edges. The price
+    /// is the edges: a robot leaning onto its toes keeps `2 × min_link_load` of its weight
+    /// behind them (the §4.6.4 scenario needs 0).
+    pub min_link_load: f64,
 }
 
 impl Default for TrackerConfig {
@@ -95,6 +107,7 @@ impl Default for TrackerConfig {
             link_weight: 1e4,
             spread_forces: true,
             sole_margin: 0.01,
+            min_link_load: 0.05,
         }
     }
 }
@@ -107,6 +120,7 @@ impl TrackerConfig {
             ("kp_c", self.kp_c),
             ("kd_c", self.kd_c),
             ("kd_face", self.kd_face),
+            ("min_link_load", self.min_link_load),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ContactError::value(
@@ -194,6 +208,8 @@ pub struct Tracker {
     forces: ContactForces,
     scratch: Vec<f64>,
     w_des: Vector6<f64>,
+    /// Each vertex's normal preload (N) of `min_link_load`.
+    preload: Vec<f64>,
     link_wrench: Vec<Vector6<f64>>,
     // Step 2.
     w_q: DMatrix<f64>,
@@ -260,6 +276,7 @@ impl Tracker {
             forces: ContactForces::zeros(max_points),
             scratch: vec![0.0; 3 * max_points],
             w_des: Vector6::zeros(),
+            preload: Vec::with_capacity(max_points),
             link_wrench: vec![Vector6::zeros(); n_l],
             w_q: DMatrix::identity(nv, nv) * config.w_q,
             w_tau,
@@ -551,28 +568,27 @@ impl Tracker {
             g.row_mut(r).scale_mut(m);
             w_fit[r] *= m;
         }
-        self.set.update(g, &[self.config.mu])?;
-        match (self.config.method, self.config.minimize) {
-            (Method::Algorithm1, Minimize::None) => {
-                self.alg.solve(&self.set, &w_fit, &mut self.forces)?
-            }
-            (Method::Algorithm1, _) => self.alg.solve_min_force(
-                &self.set,
-                &w_fit,
-                MinForceStrategy::Hybrid,
-                &mut self.forces,
-            )?,
-            (Method::Clarabel, minimize) => {
-                let first = socp::project(&self.set, &w_fit)?;
-                self.forces = if minimize == Minimize::None {
-                    first
-                } else {
-                    socp::min_force(&self.set, &first.wrench)?
-                };
+        // The preload (`min_link_load`) is given; step 1 fits the rest of w_d.
+        let links = self.vertices.iter().filter(|v| v.len > 0).count() as f64;
+        let load = (self.config.min_link_load * self.robot.total_mass() * STANDARD_GRAVITY)
+            .min(0.5 * self.w_des[2].max(0.0) / links);
+        self.preload.clear();
+        for verts in &self.vertices {
+            let share = load / verts.len.max(1) as f64;
+            self.preload.extend((0..verts.len).map(|_| share));
+        }
+        for (i, p) in self.preload.iter().enumerate() {
+            for r in 0..6 {
+                w_fit[r] -= g[(r, 3 * i)] * p;
             }
         }
+        self.set.update(g, &[self.config.mu])?;
+        self.solve_forces(&w_fit)?;
         if self.config.spread_forces && self.config.minimize == Minimize::None {
             spread(&self.set, &mut self.forces.forces, &mut self.scratch);
+        }
+        for (f, p) in self.forces.forces.chunks_exact_mut(3).zip(&self.preload) {
+            f[0] += p;
         }
         // Reported unweighted: the achieved G f and its distance from w_d.
         let mut achieved = self.set.wrench(&self.forces.forces);
@@ -588,6 +604,30 @@ impl Tracker {
                 &self.forces.forces[3 * first..3 * (first + verts.len)],
             );
             first += verts.len;
+        }
+        Ok(())
+    }
+
+    /// Step 1's solve of `w_fit` over the current wrench set, by the configured method.
+    fn solve_forces(&mut self, w_fit: &Vector6<f64>) -> Result<(), ContactError> {
+        match (self.config.method, self.config.minimize) {
+            (Method::Algorithm1, Minimize::None) => {
+                self.alg.solve(&self.set, w_fit, &mut self.forces)?
+            }
+            (Method::Algorithm1, _) => self.alg.solve_min_force(
+                &self.set,
+                w_fit,
+                MinForceStrategy::Hybrid,
+                &mut self.forces,
+            )?,
+            (Method::Clarabel, minimize) => {
+                let first = socp::project(&self.set, w_fit)?;
+                self.forces = if minimize == Minimize::None {
+                    first
+                } else {
+                    socp::min_force(&self.set, &first.wrench)?
+                };
+            }
         }
         Ok(())
     }

@@ -4,8 +4,9 @@
 //! # World
 //! [`crate::sim::rapier::FlatGround`]: the cylinder env's humanoid multibody, torque-pair
 //! actuation, PD servos and sensor suite on a half-space floor (2 ms physics steps, 1 substep).
-//! The clip is retargeted once at construction ([`crate::mocap::retarget`] with
-//! [`JointMap::geta`]) into a [`Reference`] `q_ref(t)`, `v_ref(t)`, with contact states.
+//! The clip is retargeted ([`crate::mocap::retarget`] with [`JointMap::geta`], and by default
+//! the balance filter of [`crate::mocap::balance`]) into a [`Reference`] `q_ref(t)`, `v_ref(t)`,
+//! with contact states, once per process for each clip, robot and `balance_reference`.
 //!
 //! # Episode
 //! A reset puts the robot exactly in the reference state (`q_ref`, `v_ref`) at the start time (0,
@@ -16,12 +17,15 @@
 //! and the end effectors exceeds `max_pose_error`, and is truncated at the end of the clip.
 
 mod config;
+mod references;
 mod scene;
 
 pub use config::{MocapTrackConfig, Observe as TrackObserve, Start, TrackingWeights};
 
 #[cfg(test)]
 mod tests;
+
+use std::sync::Arc;
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::RigidBodyHandle;
@@ -111,7 +115,7 @@ pub struct MocapTrack {
     config: MocapTrackConfig,
     spec: EnvSpec,
     robot: Robot,
-    reference: Reference,
+    reference: Arc<Reference>,
     ground: FlatGround,
     sensors: Sensors,
     readings: SensorReadings,
@@ -188,14 +192,21 @@ impl MocapTrack {
     pub fn new(config: MocapTrackConfig) -> Result<Self, EnvError> {
         config.validate()?;
         let robot = load_robot(&config.robot)?;
-        let motion = load_clip(&config.clip)?;
-        let reference = mocap::retarget(
-            &motion,
-            &robot,
-            &JointMap::geta(),
-            &RetargetOptions::default(),
-        )
-        .map_err(|e| EnvError::config("clip", e.to_string()))?;
+        let reference = references::shared(&config, || {
+            let options = RetargetOptions {
+                balance: config
+                    .balance_reference
+                    .then(mocap::BalanceOptions::default),
+                ..RetargetOptions::default()
+            };
+            mocap::retarget(
+                &load_clip(&config.clip)?,
+                &robot,
+                &JointMap::geta(),
+                &options,
+            )
+            .map_err(|e| EnvError::config("clip", e.to_string()))
+        })?;
         let link = |name: &str| {
             robot
                 .link_index(name)

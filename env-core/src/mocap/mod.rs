@@ -9,6 +9,7 @@
 //! with the global joint positions of [`Motion::positions`].
 
 pub mod asf;
+pub mod balance;
 pub mod bvh;
 pub mod clips;
 pub mod contact;
@@ -16,17 +17,21 @@ pub mod correction;
 pub mod deepmimic;
 mod error;
 mod motion;
+mod polygon;
 pub mod quat;
+mod reach;
 pub mod retarget;
 mod skeleton;
 mod smooth;
 
 use std::path::Path;
 
+pub use balance::{BalanceOptions, Demand};
 pub use contact::{ContactOptions, ContactState, Contacts, Foot};
 pub use correction::CorrectionOptions;
 pub use error::MocapError;
 pub use motion::{forward_kinematics, Motion, Pose, PoseRates};
+pub use polygon::Polygon;
 pub use retarget::{retarget, JointMap, Reference, RetargetOptions};
 pub use skeleton::{AxesConversion, Joint, JointDof, Skeleton};
 

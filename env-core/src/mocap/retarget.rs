@@ -50,6 +50,15 @@
 //! of the robot's own soles (`sole_contacts`): which corners are within 2 cm of the floor and
 //! slower than 1 m/s.
 //!
+//! # Balance
+//! With [`RetargetOptions::balance`] (the default) the frames then go through the balance filter
+//! of [`super::balance`]: the pelvis moves horizontally (at most 10 cm) so that the centre of
+//! pressure the motion demands stays 2 cm inside the support of its own soles, each foot held at
+//! its world pose by its leg (a straight leg lowers the pelvis by up to 1 cm to reach). A frame
+//! whose legs sit at their joint limits keeps its foot within a few mm of the pose; the frame is
+//! raised if that would sink a sole. [`Reference::demands`] reports what each frame asks of the
+//! ground.
+//!
 //! # Derivatives
 //! `v_ref` and `a_ref` are the first two derivatives of a cubic least-squares fit over
 //! `derivative_window` (0.2 s) of frames around each frame (Savitzky-Golay, [`super::smooth`]:
@@ -63,13 +72,15 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
+use super::balance::{self, BalanceOptions, Demand, Frames};
 use super::contact::{ContactOptions, ContactState};
 use super::correction::CorrectionOptions;
 use super::error::MocapError;
 use super::motion::Motion;
 use super::quat;
+use super::reach;
 use super::smooth;
-use crate::dynamics::{forward_kinematics, jacobian, link_pose, Data};
+use crate::dynamics::{forward_kinematics, link_pose, Data};
 use crate::model::humanoid::{ANKLE_HEIGHT, ANKLE_TO_TOE};
 use crate::model::{BodyJoint, Robot, BASE_NQ, BASE_NV};
 use crate::sim::rapier::{euler_angles, euler_rotation};
@@ -262,6 +273,9 @@ pub struct RetargetOptions {
     /// The farthest (m) a foot the mocap has planted but the robot's leg leaves above the floor
     /// is lowered onto it by that leg (default 0.05; 0 for none, e.g. for a clip in the air).
     pub foot_reach: f64,
+    /// The balance filter ([`super::balance`]) that moves the pelvis so the demanded centre of
+    /// pressure stays in the support; `None` keeps the kinematic retarget as it is.
+    pub balance: Option<BalanceOptions>,
 }
 
 impl Default for RetargetOptions {
@@ -272,6 +286,7 @@ impl Default for RetargetOptions {
             flat_feet_time: 0.1,
             derivative_window: 0.2,
             foot_reach: 0.05,
+            balance: Some(BalanceOptions::default()),
         }
     }
 }
@@ -292,6 +307,8 @@ pub struct Reference {
     contacts: Vec<ContactState>,
     scale: f64,
     floor_height: f64,
+    /// Half-width (frames) of the Savitzky-Golay window of `v` and `a`.
+    window_half: usize,
 }
 
 impl Reference {
@@ -371,58 +388,44 @@ impl Reference {
         q[3..7].copy_from_slice(&[r.i, r.j, r.k, r.w]);
     }
 
+    /// What each frame asks of the ground ([`super::balance`], # Demanded centre of pressure),
+    /// with the support made of the sole corners lower than `support_height` (m). `robot` must be
+    /// the one this reference was retargeted onto.
+    pub fn demands(&self, robot: &Robot, support_height: f64) -> Result<Vec<Demand>, MocapError> {
+        if robot.nq != self.nq || robot.nv != self.nv {
+            return Err(MocapError::argument(
+                "robot",
+                format!(
+                    "must be the reference's robot (nq {}, nv {}), got nq {}, nv {}",
+                    self.nq, self.nv, robot.nq, robot.nv
+                ),
+            ));
+        }
+        let soles = self
+            .feet
+            .iter()
+            .map(|&f| {
+                robot.sole(f).map(|s| s.corners).ok_or_else(|| {
+                    MocapError::argument("robot", format!("link {f} has no box sole"))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let frames = Frames {
+            robot,
+            dt: self.frame_time,
+            half: self.window_half,
+            feet: &self.feet,
+            soles: &soles,
+        };
+        Ok(balance::demands(&frames, &self.q, support_height))
+    }
+
     /// Contact state of each foot of [`Reference::feet`] at time `t` (the nearest frame).
     pub fn contacts(&self, t: f64) -> &[ContactState] {
         let (i, j, w) = self.locate(t);
         let k = if w < 0.5 { i } else { j };
         let nf = self.feet.len();
         &self.contacts[k * nf..(k + 1) * nf]
-    }
-}
-
-/// The bodies from `link`'s body up to (not including) the base.
-fn leg_chain(robot: &Robot, link: usize) -> Vec<usize> {
-    let mut chain = Vec::new();
-    let mut b = robot.links[link].body;
-    while b != 0 {
-        chain.push(b);
-        b = robot.bodies[b].parent.unwrap_or(0);
-    }
-    chain
-}
-
-/// Moves `link` straight down by `drop` (m), its orientation kept, with the joints of the
-/// bodies `chain` (damped least squares, within the limits). Leaves `data` at the result.
-fn lower_link(
-    robot: &Robot,
-    data: &mut Data,
-    q: &mut [f64],
-    link: usize,
-    drop: f64,
-    chain: &[usize],
-) {
-    forward_kinematics(robot, data, q);
-    let start = link_pose(robot, data, link);
-    let goal = start.translation - Vector3::z() * drop;
-    for _ in 0..8 {
-        let pose = link_pose(robot, data, link);
-        let dp = goal - pose.translation;
-        let dr = quat::log(&rot(&(start.rotation * pose.rotation.transpose())));
-        let e = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
-        if e.norm() < 1e-10 {
-            break;
-        }
-        let j = jacobian(robot, data, q, link, &Vector3::zeros());
-        let jl = nalgebra::DMatrix::from_fn(6, chain.len(), |r, c| j[(r, BASE_NV + chain[c] - 1)]);
-        let jjt = &jl * jl.transpose() + nalgebra::DMatrix::identity(6, 6) * 1e-8;
-        let Some(ch) = jjt.cholesky() else { break };
-        let dq = jl.transpose() * ch.solve(&nalgebra::DVector::from_column_slice(e.as_slice()));
-        for (c, &b) in chain.iter().enumerate() {
-            let l = robot.joints[b - 1].limits;
-            let x = &mut q[BASE_NQ + b - 1];
-            *x = (*x + dq[c]).clamp(l.lower.min(l.upper), l.upper.max(l.lower));
-        }
-        forward_kinematics(robot, data, q);
     }
 }
 
@@ -440,32 +443,43 @@ pub const SOLE_TOUCH_SPEED: f64 = 1.0;
 /// mocap's own states called a foot rolling on its toes "none" (DeepMimic punch: both feet in the
 /// air) and a foot 2.3 cm above the floor "face" (CMU 05_12).
 fn sole_contacts(corners: &[[Vector3<f64>; 4]], feet: usize, dt: f64) -> Vec<ContactState> {
+    touching(corners, feet, dt, SOLE_TOUCH_HEIGHT)
+        .iter()
+        .map(|t| match t.iter().filter(|&&c| c).count() {
+            0 => ContactState::None,
+            1 => ContactState::Point,
+            2 => ContactState::Edge,
+            _ => ContactState::Face,
+        })
+        .collect()
+}
+
+/// Which sole corners (`corners`: frames × feet) touch the floor: those lower than `height` and
+/// slower than [`SOLE_TOUCH_SPEED`] (central differences).
+pub(super) fn touching(
+    corners: &[[Vector3<f64>; 4]],
+    feet: usize,
+    dt: f64,
+    height: f64,
+) -> Vec<[bool; 4]> {
     let nf = corners.len() / feet.max(1);
-    let mut states = Vec::with_capacity(corners.len());
+    let mut out = Vec::with_capacity(corners.len());
     for k in 0..nf {
         let (a, b) = (k.saturating_sub(1), (k + 1).min(nf.saturating_sub(1)));
         for f in 0..feet {
-            let touching = (0..4)
-                .filter(|&c| {
-                    let p = corners[k * feet + f][c];
-                    let speed = if a == b {
-                        0.0
-                    } else {
-                        (corners[b * feet + f][c] - corners[a * feet + f][c]).norm()
-                            / (dt * (b - a) as f64)
-                    };
-                    p.z < SOLE_TOUCH_HEIGHT && speed < SOLE_TOUCH_SPEED
-                })
-                .count();
-            states.push(match touching {
-                0 => ContactState::None,
-                1 => ContactState::Point,
-                2 => ContactState::Edge,
-                _ => ContactState::Face,
-            });
+            out.push(std::array::from_fn(|c| {
+                let p = corners[k * feet + f][c];
+                let speed = if a == b {
+                    0.0
+                } else {
+                    (corners[b * feet + f][c] - corners[a * feet + f][c]).norm()
+                        / (dt * (b - a) as f64)
+                };
+                p.z < height && speed < SOLE_TOUCH_SPEED
+            }));
         }
     }
-    states
+    out
 }
 
 /// The Euler angles of `m` about `axes` ([`euler_angles`]) on the better of their two branches,
@@ -511,7 +525,13 @@ fn euler_branch(
 /// first two derivatives at `R_k` are the body angular velocity and acceleration), and each
 /// joint angle. The base's linear part is turned into the base frame, `v = R_kᵀ ṗ` and
 /// `a = R_kᵀ p̈ − ω × v` (the rate of the base-frame components, as the dynamics uses it).
-fn derivatives(qs: &[f64], nq: usize, nv: usize, dt: f64, half: usize) -> (Vec<f64>, Vec<f64>) {
+pub(super) fn derivatives(
+    qs: &[f64],
+    nq: usize,
+    nv: usize,
+    dt: f64,
+    half: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let nf = qs.len() / nq;
     let frame = |k: usize| &qs[k * nq..(k + 1) * nq];
     let mut vs = vec![0.0; nf * nv];
@@ -1048,7 +1068,7 @@ pub fn retarget(
     // over `flat_feet_time` on either side so a foot leaving the floor rises smoothly.
     let taper = (options.flat_feet_time / motion.frame_time()).round() as usize + 1;
     for (fi, &(link, f)) in feet.iter().enumerate() {
-        let chain = leg_chain(robot, link);
+        let chain = reach::chain(robot, link);
         let low = |c: &[Vector3<f64>; 4]| c.iter().fold(f64::INFINITY, |m, p| m.min(p.z));
         let planted: Vec<f64> = (0..nf)
             .map(|k| {
@@ -1072,15 +1092,41 @@ pub fn retarget(
                 continue;
             }
             let q = &mut qs[k * nq..(k + 1) * nq];
-            lower_link(robot, &mut data, q, link, drop, &chain);
+            forward_kinematics(robot, &mut data, q);
+            let mut goal = link_pose(robot, &data, link);
+            goal.translation.z -= drop;
+            reach::place_link(robot, &mut data, q, link, &goal, &chain);
             let pose = link_pose(robot, &data, link);
             *c = soles[fi].map(|p| pose.act_point(&p));
         }
     }
 
-    // Smoothed derivatives (module docs, # Derivatives).
     let dt = motion.frame_time();
     let window_half = (options.derivative_window / (2.0 * dt)).round() as usize;
+    if let Some(b) = &options.balance {
+        let frames = Frames {
+            robot,
+            dt,
+            half: window_half,
+            feet: &feet.iter().map(|&(l, _)| l).collect::<Vec<_>>(),
+            soles: &soles,
+        };
+        balance::balance(&frames, &mut qs, b);
+        for (k, q) in qs.chunks_exact_mut(nq).enumerate() {
+            forward_kinematics(robot, &mut data, q);
+            let frame = &mut corners[k * feet.len()..(k + 1) * feet.len()];
+            for ((c, &(link, _)), sole) in frame.iter_mut().zip(&feet).zip(&soles) {
+                let pose = link_pose(robot, &data, link);
+                *c = sole.map(|p| pose.act_point(&p));
+            }
+            // A leg held at its limits leaves its foot a few mm off; it must not sink.
+            let sink = -frame.iter().flatten().fold(0.0f64, |m, c| m.min(c.z));
+            q[2] += sink;
+            frame.iter_mut().flatten().for_each(|c| c.z += sink);
+        }
+    }
+
+    // Smoothed derivatives (module docs, # Derivatives).
     let (vs, acc) = derivatives(&qs, nq, nv, dt, window_half);
     let states = sole_contacts(&corners, feet.len(), dt);
     Ok(Reference {
@@ -1095,6 +1141,7 @@ pub fn retarget(
         contacts: states,
         scale,
         floor_height: contacts.floor_height,
+        window_half,
     })
 }
 
@@ -1243,10 +1290,12 @@ mod tests {
             })
             .collect();
         let motion = robot_motion(&robot, &qs, dt);
-        // In the air: no floor for a foot to reach.
+        // In the air: no floor for a foot to reach, nor to balance on (the clip's fitted floor
+        // lies under its lowest markers, which a slow sole touches now and then).
         let options = RetargetOptions {
             correction: None,
             foot_reach: 0.0,
+            balance: None,
             ..RetargetOptions::default()
         };
         let reference = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
@@ -1272,6 +1321,62 @@ mod tests {
             worst_turn < 2e-4,
             "base orientation off by up to {worst_turn} rad"
         );
+    }
+
+    #[test]
+    fn the_demanded_cop_of_a_swaying_pose_is_the_cart_tables() {
+        // A fixed pose translated as x = A sin(ωt): its momentum is m ẋ and its angular momentum
+        // about the COM zero, so the ground must push at p_x = c_x + c_z A ω² sin(ωt) / g.
+        let robot = humanoid(Feet::Flat);
+        let (dt, amp, omega) = (1.0 / 60.0, 0.05, std::f64::consts::PI);
+        let qs: Vec<Vec<f64>> = (0..240)
+            .map(|k| {
+                let mut q = robot.neutral();
+                q[0] = amp * (omega * k as f64 * dt).sin();
+                q[2] = 1.0;
+                // Bent limbs: a straight one's landmarks are collinear.
+                for (name, angle) in [
+                    ("knee_pitch", 0.4),
+                    ("elbow_pitch", -0.5),
+                    ("hip_roll", 0.1),
+                ] {
+                    for side in ["l", "r"] {
+                        q[joint(&robot, &format!("{side}_{name}"))] = angle;
+                    }
+                }
+                q
+            })
+            .collect();
+        let options = RetargetOptions {
+            correction: None,
+            foot_reach: 0.0,
+            balance: None,
+            ..RetargetOptions::default()
+        };
+        let reference = retarget(
+            &robot_motion(&robot, &qs, dt),
+            &robot,
+            &JointMap::geta(),
+            &options,
+        )
+        .unwrap();
+        let demands = reference.demands(&robot, 0.005).unwrap();
+        let mut worst: f64 = 0.0;
+        // The Savitzky-Golay fits of the ends are one-sided; the inner frames are the test.
+        for (k, d) in demands.iter().enumerate().take(230).skip(10) {
+            let sway = d.com.z * amp * omega * omega * (omega * k as f64 * dt).sin() / 9.81;
+            let cop = d.cop.expect("a swaying pose needs an upward force");
+            worst = worst
+                .max((cop.x - d.com.x - sway).abs())
+                .max((cop.y - d.com.y).abs());
+            assert!(
+                (d.normal_force - 1.0).abs() < 1e-6,
+                "f_z / m g = {}",
+                d.normal_force
+            );
+        }
+        // Of a 4 cm sway; the 0.2 s cubic fit of a 0.5 Hz sine is good to ~0.1%.
+        assert!(worst < 1e-4, "COP off the cart-table's by up to {worst} m");
     }
 
     /// The robot flying (no foot planted) with joint `i` of `moving` at `mid + amp sin(3t + i)`.
@@ -1305,10 +1410,12 @@ mod tests {
             ("l_elbow_pitch", -0.9, 0.3),
         ];
         let qs = sine_motion(&robot, &moving, 180, dt);
-        // In the air: no floor for a foot to reach.
+        // In the air: no floor for a foot to reach, nor to balance on (the clip's fitted floor
+        // lies under its lowest markers, which a slow sole touches now and then).
         let options = RetargetOptions {
             correction: None,
             foot_reach: 0.0,
+            balance: None,
             ..RetargetOptions::default()
         };
         let motion = robot_motion(&robot, &qs, dt);
@@ -1360,10 +1467,12 @@ mod tests {
             ("l_elbow_pitch", -1.0, 0.2),
         ];
         let qs = sine_motion(&robot, &moving, 120, dt);
-        // In the air: no floor for a foot to reach.
+        // In the air: no floor for a foot to reach, nor to balance on (the clip's fitted floor
+        // lies under its lowest markers, which a slow sole touches now and then).
         let options = RetargetOptions {
             correction: None,
             foot_reach: 0.0,
+            balance: None,
             ..RetargetOptions::default()
         };
         let motion = robot_motion(&robot, &qs, dt);

@@ -80,12 +80,14 @@ class MocapTrackEnv(GetaEnv):
     | ``max_pose_error`` | 0.5 | termination threshold (m) |
     | ``pose_weight``, ``velocity_weight``, ``end_effector_weight``, ``root_weight``, ``com_weight`` | 0.5, 0.1, 0.15, 0.15, 0.1 | reward weights |
     | ``render_ghost`` | True | draw the reference pose as a translucent ghost over the robot |
+    | ``balance_reference`` | True | move the reference's pelvis so the centre of pressure its motion demands stays 2 cm inside its soles' support (the balance filter); False tracks the kinematic retarget |
 
     A malformed clip file raises ``ValueError`` naming the file, line and problem; a clip lacking joints the
     robot's joint map needs raises ``ValueError`` listing them.
 
     ## Version history
-    - v0: initial release.
+    - v0: initial release. The balance filter of the reference (``balance_reference``) came within v0, before
+      any release.
     """
 
     env_id = "geta/MocapTrack-v0"

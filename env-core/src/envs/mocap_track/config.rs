@@ -69,6 +69,10 @@ pub struct MocapTrackConfig {
     pub weights: TrackingWeights,
     /// Draw the reference pose as a translucent ghost over the robot (default true).
     pub render_ghost: bool,
+    /// Run the retargeted clip through the balance filter ([`crate::mocap::balance`]), so the
+    /// reference's centre of pressure stays in its support (default true; false tracks the
+    /// kinematic retarget).
+    pub balance_reference: bool,
 }
 
 impl Default for MocapTrackConfig {
@@ -89,6 +93,7 @@ impl Default for MocapTrackConfig {
             max_pose_error: 0.5,
             weights: TrackingWeights::default(),
             render_ghost: true,
+            balance_reference: true,
         }
     }
 }
@@ -129,6 +134,7 @@ impl Configure for MocapTrackConfig {
         "root_weight",
         "com_weight",
         "render_ghost",
+        "balance_reference",
     ];
 
     fn set(&mut self, key: &str, value: &ConfigValue) -> Result<(), EnvError> {
@@ -143,6 +149,7 @@ impl Configure for MocapTrackConfig {
                 )?
             }
             "end_on_fall" => self.end_on_fall = value.as_bool(key)?,
+            "balance_reference" => self.balance_reference = value.as_bool(key)?,
             "control" => {
                 self.control = choice(
                     key,

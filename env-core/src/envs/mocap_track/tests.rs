@@ -162,3 +162,31 @@ fn bad_kwargs_and_clips_name_the_problem() {
         "{e}"
     );
 }
+
+#[test]
+fn envs_of_one_clip_share_one_retarget_and_an_edited_clip_file_is_retargeted_again() {
+    let clip = ("clip", ConfigValue::Str("deepmimic_walk".into()));
+    let (a, b) = (
+        env(std::slice::from_ref(&clip)),
+        env(std::slice::from_ref(&clip)),
+    );
+    assert!(Arc::ptr_eq(&a.reference, &b.reference));
+    let raw = env(&[clip, ("balance_reference", ConfigValue::Bool(false))]);
+    assert!(!Arc::ptr_eq(&a.reference, &raw.reference));
+    // A clip file is keyed by its length and modification time too.
+    let dir = std::env::temp_dir().join(format!("geta_clip_cache_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("walk.txt");
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/mocap/deepmimic/humanoid3d_walk.txt"
+    );
+    std::fs::copy(shipped, &path).unwrap();
+    let from_file = || env(&[("clip", ConfigValue::Str(path.display().to_string()))]);
+    let (c, d) = (from_file(), from_file());
+    assert!(Arc::ptr_eq(&c.reference, &d.reference));
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, format!("{text}\n")).unwrap();
+    assert!(!Arc::ptr_eq(&c.reference, &from_file().reference));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
