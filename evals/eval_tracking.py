@@ -31,16 +31,21 @@ import geta
 CLIPS = ["cmu_02_05", "cmu_05_12", "deepmimic_punch", "cmu_07_02", "deepmimic_walk"]
 COMPONENTS = ["f_x", "f_y", "f_z", "m_x", "m_y", "m_z"]
 REPORTS = pathlib.Path(__file__).parent / "reports"
-# (reference, preload, fall guard, moment weight): the dissertation's tracker on the kinematic retarget,
-# alone and in the previous report's best survival setting; then the default tracker (balanced reference,
-# 5% preload) alone, with the guard, and with the guard and a lighter moment.
+# (reference, step 1, fall guard, moment weight). Step 1 is the print's (no preload, the reference's
+# contacts trusted) or ours (the defaults: a 5% preload per contact link, contacts gated at 5 mm). The
+# dissertation's tracker on the kinematic retarget, alone and in the previous report's best survival
+# setting; then the default tracker (balanced reference) alone, with the guard, and with a lighter moment.
 SETTINGS = [
-    ("kinematic", 0.0, False, 1.0),
-    ("kinematic", 0.0, True, 0.2),
-    ("balanced", 0.05, False, 1.0),
-    ("balanced", 0.05, True, 1.0),
-    ("balanced", 0.05, True, 0.2),
+    ("kinematic", "print", False, 1.0),
+    ("kinematic", "print", True, 0.2),
+    ("balanced", "ours", False, 1.0),
+    ("balanced", "ours", True, 1.0),
+    ("balanced", "ours", True, 0.2),
 ]
+STEP1 = {
+    "print": {"min_link_load": 0.0, "contact_gate": float("inf")},
+    "ours": {"min_link_load": 0.05, "contact_gate": 0.005},
+}
 FRICTIONS = [0.8, 0.9, 1.0, 1.1, 1.2]
 
 
@@ -89,6 +94,11 @@ NOTES = [
     "on the links step 1 left light, or only of their deficit, reached 3 of 11. The filter alone did not "
     "help (median 1.80 s unguarded against 1.65 s on the kinematic retarget); the preload alone neither "
     "(1.92 s): the two together do.",
+    "Step 1's contact gate (`TrackerConfig::contact_gate`, 5 mm): a reference contact vertex carries force "
+    "only where the robot's own sole corner is that low. On deepmimic_walk the tracker had loaded the "
+    "landing left heel at 0.56 s while it was still in the air, and the robot fell off its right toes at "
+    "0.6 s; gated, the walk reached its end at 2 of 5 frictions (0 trusting the reference, 1 at 1 and 2 cm), "
+    "and the guarded cmu_02_05 at 5 of 5 (4 trusting it).",
     "The preload costs the support's edges: the §4.6.4 extreme pose, whose COP must reach the toe edge, "
     "falls with it and stands without (its test sets `min_link_load = 0`).",
 ]
@@ -139,7 +149,7 @@ def main() -> None:
     REPORTS.mkdir(exist_ok=True)
     rows, runs = [], {}
     for clip in args.clips:
-        for reference, preload, guard, moment in SETTINGS:
+        for reference, step1, guard, moment in SETTINGS:
             reached_all = []
             for friction in FRICTIONS:
                 start = time.perf_counter()
@@ -147,7 +157,7 @@ def main() -> None:
                     solver=args.solver,
                     fall_guard=guard,
                     moment_weight=moment,
-                    min_link_load=preload,
+                    **STEP1[step1],
                     clip=clip,
                     friction=friction,
                     balance_reference=reference == "balanced",
@@ -156,7 +166,7 @@ def main() -> None:
                     wall, shown = time.perf_counter() - start, run
                 reached_all.append(run["time"][-1])
             run = shown
-            runs[clip, reference, preload, guard, moment] = run
+            runs[clip, reference, step1, guard, moment] = run
             reached = run["time"][-1]
             ends = sum(t >= run["clip_duration"] - 0.01 for t in reached_all)
             wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
@@ -173,7 +183,7 @@ def main() -> None:
                 ended = "diverged"
             guarded = f"{np.mean(run['guard_weight'] > 0.5):.2f}" if guard else "off"
             rows.append(
-                f"| {clip} | {run['clip_duration']:.2f} | {reference} | {preload} | {guarded} | {moment} "
+                f"| {clip} | {run['clip_duration']:.2f} | {reference} | {step1} | {guarded} | {moment} "
                 f"| {reached:.2f} | {ended} | {np.median(reached_all):.2f} | {ends}/{len(FRICTIONS)} "
                 f"| {joint:.3f} | {root:.3f} | {feet} | {wall:.1f} |"
             )
@@ -183,7 +193,7 @@ def main() -> None:
     plot_wrench(
         runs[(first, *plotted)],
         f"{first}: left foot, optimized vs simulated ({args.solver}, {plotted[0]} reference, "
-        f"preload {plotted[1]}, guard, m = {plotted[3]})",
+        f"step 1 {plotted[1]}, guard, m = {plotted[3]})",
         REPORTS / "tracking_wrench.png",
     )
     lines = [
@@ -192,8 +202,9 @@ def main() -> None:
         f"Solver `{args.solver}`, default `TrackerConfig` (kp 100, kd 20, mu 0.8, torque weight 1, "
         "1 cm sole margin), "
         "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. `reference` is the kinematic "
-        "retarget or the balanced one (the env's default); `preload` is step 1's `min_link_load` (0.05 the "
-        "default, 0 the dissertation's step 1); `guard` is off, or the fraction of steps with the fall "
+        "retarget or the balanced one (the env's default); `step 1` is the print's (no preload, the "
+        "reference's contacts trusted: `min_link_load=0`, `contact_gate=inf`) or ours (the defaults, "
+        "`min_link_load=0.05`, `contact_gate=0.005`); `guard` is off, or the fraction of steps with the fall "
         "guard's blend weight above 0.5 (the robot then tracks the clip's first frame rather than the "
         "clip); `m` is step 1's moment weight (`TrackerConfig::moment_weight`, 1 the dissertation's norm). "
         "`reached` and the columns after `ends` are the run at floor friction 1 (the env's default): "
@@ -202,7 +213,7 @@ def main() -> None:
         "body weight (m g, and m g · 1 m), falling steps included. `median` and `ends` are over the "
         "frictions 0.8, 0.9, 1.0, 1.1 and 1.2.",
         "",
-        "| clip | duration (s) | reference | preload | guard | m | reached (s) | ended | median (s) | ends "
+        "| clip | duration (s) | reference | step 1 | guard | m | reached (s) | ended | median (s) | ends "
         "| joint RMS (rad) | root RMS (m) | left force / moment | right force / moment | wall (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,

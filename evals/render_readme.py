@@ -34,9 +34,10 @@ FULL_BODY = {"feet": "geta", "control": "torque", "push_force": 40.0, "push_dura
 # The one shipped clip the tracker follows to its end: with the fall guard and step 1's moment weight 0.2
 # (evals/reports/tracking.md).
 # The tracking report's setting that stands through the clip at all five frictions: the kinematic
-# retarget, the dissertation's step 1 (no preload), the fall guard and a light moment weight.
+# retarget, the dissertation's step 1 (no preload, contacts from the reference), the fall guard and a light
+# moment weight.
 CLIP = {"clip": "cmu_02_05", "start": "beginning", "balance_reference": False}
-GUARD = {"fall_guard": True, "moment_weight": 0.2, "min_link_load": 0.0}
+GUARD = {"fall_guard": True, "moment_weight": 0.2, "min_link_load": 0.0, "contact_gate": float("inf")}
 
 
 def record(env: RecordEpisode, policy, seed: int, seconds: float | None, path: Path) -> dict:

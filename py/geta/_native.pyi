@@ -120,6 +120,7 @@ class SocpTrackerPolicy:
         fall_guard: bool = False,
         moment_weight: float = 1.0,
         min_link_load: float = 0.05,
+        contact_gate: float = 0.005,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...
@@ -134,6 +135,7 @@ def track_clip(
     fall_guard: bool = False,
     moment_weight: float = 1.0,
     min_link_load: float = 0.05,
+    contact_gate: float = 0.005,
 ) -> dict[str, Any]: ...
 
 # Control design and the single LqrBalance loop (baselines::control, baselines::balance).

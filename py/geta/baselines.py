@@ -224,6 +224,8 @@ class SOCPTracker:
         moment_weight: step 1's weight of the base moment against its force, as in ``track_clip``.
         min_link_load: the least fraction of the robot's weight each contact link carries, as in
             ``track_clip``.
+        contact_gate: the height (m) under which a sole corner may carry the reference's contact, as in
+            ``track_clip``.
     """
 
     def __init__(
@@ -234,6 +236,7 @@ class SOCPTracker:
         fall_guard: bool = False,
         moment_weight: float = 1.0,
         min_link_load: float = 0.05,
+        contact_gate: float = 0.005,
     ):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != "geta/MocapTrack-v0":
@@ -248,6 +251,7 @@ class SOCPTracker:
             fall_guard=fall_guard,
             moment_weight=float(moment_weight),
             min_link_load=float(min_link_load),
+            contact_gate=float(contact_gate),
         )
         self.num_envs = num_envs
 
@@ -278,6 +282,7 @@ def track_clip(
     fall_guard: bool = False,
     moment_weight: float = 1.0,
     min_link_load: float = 0.05,
+    contact_gate: float = 0.005,
     **env_kwargs,
 ) -> dict[str, Any]:
     """Tracks one clip of ``geta/MocapTrack-v0(**env_kwargs)`` from its first frame to its end (or a fall)
@@ -287,6 +292,9 @@ def track_clip(
     step 1's norm (1: the dissertation's; below 1 an infeasible target keeps more of its force).
     ``min_link_load`` is the least fraction of the robot's weight each link in contact carries (a preload
     under step 1's forces, so a planted foot is not unloaded and lifted; 0 for the dissertation's step 1).
+    ``contact_gate`` is the height (m) under which a sole corner may carry the reference's contact (a foot
+    that lands late carries nothing until it arrives; ``float("inf")`` trusts the reference, as the
+    dissertation does).
 
     Returns per-step arrays ``time`` (reference time), ``joint_error`` (RMS, rad), ``root_error`` (m),
     ``root_angle`` (rad), ``optimized`` and ``simulated`` foot wrenches (steps × 2 × 6: left/right,
@@ -300,6 +308,7 @@ def track_clip(
         fall_guard=fall_guard,
         moment_weight=moment_weight,
         min_link_load=min_link_load,
+        contact_gate=contact_gate,
     )
 
 

@@ -64,10 +64,10 @@ impl PySocpTrackerPolicy {
 
 #[pymethods]
 impl PySocpTrackerPolicy {
-    /// `fall_guard`, `moment_weight` and `min_link_load` as in `track_clip`, which runs the same
-    /// guard.
+    /// `fall_guard`, `moment_weight`, `min_link_load` and `contact_gate` as in `track_clip`, which
+    /// runs the same guard.
     #[new]
-    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05))]
+    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         env_kwargs: &Bound<'_, PyDict>,
@@ -77,11 +77,13 @@ impl PySocpTrackerPolicy {
         fall_guard: bool,
         moment_weight: f64,
         min_link_load: f64,
+        contact_gate: f64,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
         let config = TrackerConfig {
             moment_weight,
             min_link_load,
+            contact_gate,
             ..config(solver, minimize)?
         };
         config.validate().map_err(value_error)?;
@@ -143,9 +145,12 @@ impl PySocpTrackerPolicy {
 /// wrenches (steps × 2 × 6), planted (steps × 2), guard_weight) and fell, clip_duration, weight;
 /// `fall_guard` blends toward the clip's first frame when the robot would tip (§4.6.4), and
 /// `moment_weight` weighs the base moment in step 1's norm (`TrackerConfig::moment_weight`), and
-/// `min_link_load` is each contact link's least share of the weight (`TrackerConfig::min_link_load`).
+/// `min_link_load` is each contact link's least share of the weight (`TrackerConfig::min_link_load`),
+/// and `contact_gate` the height (m) under which a sole corner may carry the reference's contact
+/// (`TrackerConfig::contact_gate`; inf trusts the reference).
 #[pyfunction]
-#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05))]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005))]
+#[allow(clippy::too_many_arguments)]
 fn track_clip<'py>(
     py: Python<'py>,
     env_kwargs: &Bound<'py, PyDict>,
@@ -154,11 +159,13 @@ fn track_clip<'py>(
     fall_guard: bool,
     moment_weight: f64,
     min_link_load: f64,
+    contact_gate: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
     let config = TrackerConfig {
         moment_weight,
         min_link_load,
+        contact_gate,
         ..config(solver, minimize)?
     };
     config.validate().map_err(value_error)?;

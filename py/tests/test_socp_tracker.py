@@ -53,8 +53,7 @@ def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
     # Issue 5's must-show, as far as it holds: CMU 02_05 (15.4 s) to its end with the fall guard, on the
     # balanced reference with the dissertation's norm (evals/reports/tracking.md). The closed loop is
     # chaotic (float32 observations alone move a fall by seconds), so it is judged over five floor
-    # frictions: measured 4 of 5 to the end, the fifth falling at 15.39 s; without the guard the same
-    # tracker falls at 4.0-6.9 s.
+    # frictions: measured 5 of 5 to the end; without the guard the same tracker falls at 4.3-7.0 s.
     runs = [
         geta.baselines.track_clip(clip="cmu_02_05", fall_guard=True, friction=f)
         for f in (0.8, 0.9, 1.0, 1.1, 1.2)

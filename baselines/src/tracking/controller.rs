@@ -86,6 +86,15 @@ pub struct TrackerConfig {
     /// is the edges: a robot leaning onto its toes keeps `2 × min_link_load` of its weight
     /// behind them (the §4.6.4 scenario needs 0).
     pub min_link_load: f64,
+    /// A contact vertex of the reference's state counts only while the robot's own sole corner
+    /// is lower than this (m) above the floor (default 0.005); infinity trusts the reference
+    /// alone, as the print does. A swing foot that lands late otherwise "carries" the weight the
+    /// reference moves onto it: on deepmimic_walk the tracker loaded the left heel at 0.56 s
+    /// while it was still in the air, and the robot fell off its right toes at 0.6 s. Balanced
+    /// reference, floor frictions 0.8-1.2: the walk reached its end (1.27 s) in 0 of 5 runs
+    /// trusting the reference and in 2 of 5 at 5 mm (1 of 5 at 1 and 2 cm), and the guarded
+    /// cmu_02_05 in 4 and 5 of 5.
+    pub contact_gate: f64,
 }
 
 impl Default for TrackerConfig {
@@ -108,6 +117,7 @@ impl Default for TrackerConfig {
             spread_forces: true,
             sole_margin: 0.01,
             min_link_load: 0.05,
+            contact_gate: 0.005,
         }
     }
 }
@@ -128,6 +138,15 @@ impl TrackerConfig {
                     format!("must be finite and >= 0, got {v}"),
                 ));
             }
+        }
+        if self.contact_gate.is_nan() || self.contact_gate <= 0.0 {
+            return Err(ContactError::value(
+                "contact_gate",
+                format!(
+                    "must be > 0 m (inf to trust the reference), got {}",
+                    self.contact_gate
+                ),
+            ));
         }
         for (name, v) in [
             ("mu", self.mu),
@@ -390,7 +409,17 @@ impl Tracker {
             self.link_jdqd[i] = jdot_qdot(robot, &mut self.data, q, v, l.link, &Vector3::zeros());
             let pose = link_pose(robot, &self.data, l.link);
             let world = l.sole.corners.map(|c| pose.act_point(&c));
-            self.vertices[i] = select_vertices(r.contacts[i], &world, &pose.translation);
+            let mut verts = select_vertices(r.contacts[i], &world, &pose.translation);
+            // A planted vertex of the reference carries force only where the robot's sole is.
+            let mut kept = 0;
+            for v in 0..verts.len {
+                if (pose.translation + verts.rel[v]).z < self.config.contact_gate {
+                    verts.rel[kept] = verts.rel[v];
+                    kept += 1;
+                }
+            }
+            verts.len = kept;
+            self.vertices[i] = verts;
             self.link_j[i].copy_from(jacobian(
                 robot,
                 &mut self.data,

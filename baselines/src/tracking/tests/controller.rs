@@ -121,8 +121,11 @@ fn run(
     let robot = humanoid(Feet::Flat);
     let mut rng = Rng::new(seed);
     let (q, v, q_ref, a_ref) = state(&robot, &mut rng, still);
+    // The perturbed pose lifts the soles off the floor; these tests are of steps 1-2's algebra
+    // on the reference's contacts as given, so no vertex is gated.
     let config = TrackerConfig {
         penalize_links: penalize,
+        contact_gate: f64::INFINITY,
         ..TrackerConfig::default()
     };
     let mut t = Tracker::new(&robot, &FEET_LINKS, config).unwrap();
@@ -248,6 +251,7 @@ fn algorithm1_and_clarabel_give_the_same_base_wrench() {
         for method in [Method::Algorithm1, Method::Clarabel] {
             let config = TrackerConfig {
                 method,
+                contact_gate: f64::INFINITY,
                 ..TrackerConfig::default()
             };
             let mut t = Tracker::new(&robot, &FEET_LINKS, config).unwrap();
@@ -349,4 +353,57 @@ fn bad_input_names_the_parameter() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("mu"), "{e}");
+}
+
+#[test]
+fn a_planted_reference_foot_above_the_floor_carries_no_force_until_it_lands() {
+    // Both feet planted in the reference, the robot standing still: with its soles on the floor
+    // step 1 loads both; with the robot 2 cm up (a late landing) the gate keeps every vertex
+    // out, where the print's tracker still pushes on the air.
+    let robot = humanoid(Feet::Flat);
+    let zero = vec![0.0; robot.nv];
+    let faces = [ContactState::Face; 2];
+    let wrench = |lift: f64, gate: f64| {
+        let mut q = standing(&robot);
+        q[2] += lift;
+        let config = TrackerConfig {
+            contact_gate: gate,
+            ..TrackerConfig::default()
+        };
+        let mut t = Tracker::new(&robot, &FEET_LINKS, config).unwrap();
+        let r = Reference {
+            q: &q,
+            v: &zero,
+            a: &zero,
+            contacts: &faces,
+        };
+        t.step(&q, &zero, &r, &mut vec![0.0; robot.joints.len()])
+            .unwrap();
+        [0, 1].map(|i| t.last().link_wrench(i)[2])
+    };
+    let weight = robot.total_mass() * 9.81;
+    for (lift, gate, loaded) in [
+        (0.0, 0.005, true),
+        (0.003, 0.005, true),
+        (0.02, 0.005, false),
+        (0.02, f64::INFINITY, true),
+    ] {
+        let fz = wrench(lift, gate);
+        for f in fz {
+            if loaded {
+                assert!(f > 0.2 * weight, "lift {lift}, gate {gate}: {fz:?}");
+            } else {
+                assert_eq!(f, 0.0, "lift {lift}, gate {gate}: {fz:?}");
+            }
+        }
+    }
+    let bad = TrackerConfig {
+        contact_gate: 0.0,
+        ..TrackerConfig::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("contact_gate"));
 }
