@@ -64,7 +64,8 @@ NOTES = [
     "(the left foot carries 0 at 0.6-1.0 s and lifts by a few mm); at 1.3-1.5 s the desired wrench's centre "
     "of pressure leaves the support (residual 0.15-0.6 m g) and the robot rolls over the left sole's edge "
     "(root angle error 0.03 -> 0.67 rad). The fall guard, blending toward the first frame, holds it longer.",
-    "cmu_05_12: from 0.35 s the reference stands on the left heel edge alone (toes 12 cm up, right foot in "
+    "cmu_05_12 (before the levelling of lone edges, below): from 0.35 s the reference stood on the left "
+    "heel edge alone (toes 12 cm up, right foot in "
     "the air) for 0.8 s; step 1's residual rises from 0.02 to 1.9 m g and the root angle error to 0.59 rad. "
     "That heel edge is the contact that fails first: optimized 0.5-0.9 m g against simulated 0.6-1.3 m g "
     "(the simulated foot lies flat). Near-straight knees switch the thigh twist between the knee plane "
@@ -80,12 +81,13 @@ NOTES = [
     "The kinematic retargets are not dynamically feasible for this robot: the centre of pressure their "
     "centroidal momentum rate demands (`Reference.demands()`, or `cargo run --release -p baselines --example "
     "track_diag -- CLIP cop [--raw]`) lies outside their own support in 301 of cmu_02_05's 927 frames (up to "
-    "0.54 m), 307 of cmu_05_12's 677, 45 of deepmimic_punch's 65, 119 of cmu_07_02's 164 and 16 of "
-    "deepmimic_walk's 39. The balance filter (`env_core::mocap::balance`, the env's default "
-    "`balance_reference=True`) moves the pelvis by the cart-table model's answer (at most 10 cm, feet held "
-    "by their legs): cmu_02_05 then has 10 frames outside, by at most 1.9 cm, and its planted feet move by "
-    "at most 2.3 mm. The others keep 166 (cmu_05_12: one heel edge, its legs at their limits), 43-49 "
-    "(punch), 96 (07_02) and 11 (walk): their support is one edge or point, or none.",
+    "0.54 m), 260 of cmu_05_12's 677, 44 of deepmimic_punch's 65, 110 of cmu_07_02's 164 and 16 of "
+    "deepmimic_walk's 39 (with the lone edges levelled, below). The balance filter "
+    "(`env_core::mocap::balance`, the env's default `balance_reference=True`) moves the pelvis by the "
+    "cart-table model's answer (at most 10 cm, feet held by their legs): cmu_02_05 then has 10 frames "
+    "outside, by at most 1.9 cm, and its planted feet move by at most 2.3 mm; cmu_05_12 has 122, the "
+    "punch 47, cmu_07_02 70 and the walk 5. What is left is support the filter cannot move the COM over "
+    "in time: a single edge or point, or none (the punch's and 07_02's feet leave the floor).",
     "Step 1's preload (`TrackerConfig::min_link_load`, 5% of the weight on each contact link, spread over "
     "its vertices): without it step 1 unloads a planted foot whenever the desired COP lies under the other "
     "(cmu_02_05 at 0.86-0.92 s: the left foot at 0.000 m g, lifted in the simulation). Over 11 floor "
@@ -99,6 +101,12 @@ NOTES = [
     "landing left heel at 0.56 s while it was still in the air, and the robot fell off its right toes at "
     "0.6 s; gated, the walk reached its end at 2 of 5 frictions (0 trusting the reference, 1 at 1 and 2 cm), "
     "and the guarded cmu_02_05 at 5 of 5 (4 trusting it).",
+    "A stance foot on an edge that is the only support is now levelled in retargeting, as face contacts "
+    "were: cmu_05_12's left foot, alone on the floor, pitched 9° up (the mocap's toe base 2 cm above its "
+    "ankle) for 0.7 s, so the robot was asked to balance on its heel edge and fell at 1.10 s at every "
+    "friction. Levelled, its single support is tracked (step 1's residual ~0 to 0.86 s) and the robot "
+    "falls at 1.50 s at every friction, in the weight transfer onto the right foot, which does not reach "
+    "the floor in time (0.92-1.3 s: the gate keeps it unloaded, and the left sole is on its edge again).",
     "The preload costs the support's edges: the §4.6.4 extreme pose, whose COP must reach the toe edge, "
     "falls with it and stands without (its test sets `min_link_load = 0`).",
 ]

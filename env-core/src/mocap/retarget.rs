@@ -37,8 +37,9 @@
 //! knee-ankle of [`JointMap::leg`]) about the clip's floor point under the first frame's root: the
 //! floor plane of [`Motion::contacts`] (estimated per clip) becomes z = 0 and the clip starts at
 //! x = y = 0. The base is placed so the mean of the [`JointMap::root`] landmarks (points rigid on
-//! the base link, e.g. the hip centres) sits on the scaled mocap mean. Planted feet are then made
-//! level (their orientation keeps only its heading, faded in and out over `flat_feet_time`), and
+//! the base link, e.g. the hip centres) sits on the scaled mocap mean. Planted feet (a face
+//! contact, or an edge that is the only support) are then made level (their orientation keeps
+//! only its heading, faded in and out over `flat_feet_time`; `level_feet` false keeps them), and
 //! each frame in which the mocap has a foot down is shifted so the lowest sole corner of either
 //! foot touches z = 0 (heights of the other frames are interpolated between them, and raised
 //! where a sole would sink). Before all this the mocap's planted feet are held still by
@@ -265,6 +266,8 @@ pub struct RetargetOptions {
     pub contact: ContactOptions,
     /// Hold the mocap's planted feet first ([`Motion::correct_feet`]); `None` to skip.
     pub correction: Option<CorrectionOptions>,
+    /// Make planted feet level (module docs, # Root, scale and floor; default true).
+    pub level_feet: bool,
     /// Seconds over which a planted foot's levelling fades in and out (default 0.1).
     pub flat_feet_time: f64,
     /// Width (s) of the Savitzky-Golay window of `v_ref` and `a_ref` ([`super::smooth`]);
@@ -283,6 +286,7 @@ impl Default for RetargetOptions {
         RetargetOptions {
             contact: ContactOptions::default(),
             correction: Some(CorrectionOptions::default()),
+            level_feet: true,
             flat_feet_time: 0.1,
             derivative_window: 0.2,
             foot_reach: 0.05,
@@ -877,7 +881,16 @@ pub fn retarget(
 
     // How level each planted foot is made, per frame: its face contacts, blurred over the fade.
     let half = (options.flat_feet_time / motion.frame_time()).round() as isize;
-    let planted = |k: usize, f: usize| (contacts.state(k, f) == ContactState::Face) as u8 as f64;
+    // A foot on an edge that is the only support is levelled too: no one stands on a heel edge
+    // alone (cmu_05_12's stance foot pitched 9° up for 0.7 s while the other foot
+    // was in the air), and a robot cannot balance on one.
+    let planted = |k: usize, f: usize| {
+        let state = contacts.state(k, f);
+        let alone =
+            (0..contacts.num_feet()).all(|o| o == f || contacts.state(k, o) == ContactState::None);
+        let level = state == ContactState::Face || (state == ContactState::Edge && alone);
+        (options.level_feet && level) as u8 as f64
+    };
     let level: Vec<Vec<f64>> = feet
         .iter()
         .map(|&(_, f)| {
@@ -1290,11 +1303,12 @@ mod tests {
             })
             .collect();
         let motion = robot_motion(&robot, &qs, dt);
-        // In the air: no floor for a foot to reach, nor to balance on (the clip's fitted floor
-        // lies under its lowest markers, which a slow sole touches now and then).
+        // In the air: no floor for a foot to reach, stand level or balance on (the clip's fitted
+        // floor lies under its lowest markers, which a slow sole touches now and then).
         let options = RetargetOptions {
             correction: None,
             foot_reach: 0.0,
+            level_feet: false,
             balance: None,
             ..RetargetOptions::default()
         };
@@ -1410,11 +1424,12 @@ mod tests {
             ("l_elbow_pitch", -0.9, 0.3),
         ];
         let qs = sine_motion(&robot, &moving, 180, dt);
-        // In the air: no floor for a foot to reach, nor to balance on (the clip's fitted floor
-        // lies under its lowest markers, which a slow sole touches now and then).
+        // In the air: no floor for a foot to reach, stand level or balance on (the clip's fitted
+        // floor lies under its lowest markers, which a slow sole touches now and then).
         let options = RetargetOptions {
             correction: None,
             foot_reach: 0.0,
+            level_feet: false,
             balance: None,
             ..RetargetOptions::default()
         };
@@ -1467,11 +1482,12 @@ mod tests {
             ("l_elbow_pitch", -1.0, 0.2),
         ];
         let qs = sine_motion(&robot, &moving, 120, dt);
-        // In the air: no floor for a foot to reach, nor to balance on (the clip's fitted floor
-        // lies under its lowest markers, which a slow sole touches now and then).
+        // In the air: no floor for a foot to reach, stand level or balance on (the clip's fitted
+        // floor lies under its lowest markers, which a slow sole touches now and then).
         let options = RetargetOptions {
             correction: None,
             foot_reach: 0.0,
+            level_feet: false,
             balance: None,
             ..RetargetOptions::default()
         };
