@@ -107,6 +107,14 @@ NOTES = [
     "friction. Levelled, its single support is tracked (step 1's residual ~0 to 0.86 s) and the robot "
     "falls at 1.50 s at every friction, in the weight transfer onto the right foot, which does not reach "
     "the floor in time (0.92-1.3 s: the gate keeps it unloaded, and the left sole is on its edge again).",
+    "Floor contacts (`MocapTrack-v0`'s `substeps`, `contact_frequency`): under torque control the env now "
+    "uses the cylinder env's stiff contacts (6 substeps, 150 Hz, damping ratio 10) instead of rapier's floor "
+    "default (1 substep, 60 Hz), under which a foot carrying the robot sank 24 mm (cmu_05_12's single "
+    "support; 3 mm now) and 2-11 mm in cmu_02_05's double support. With the defaults above, the unguarded "
+    "tracker's median reached time went from 6.86 to 11.96 s on cmu_02_05 and from 1.50 to 7.97 s on "
+    "cmu_05_12. deepmimic_walk lost: 2 of 5 frictions had reached its end (median 1.24 s), none does now "
+    "(0.89 s). Single runs at one friction: 4 substeps at 150 Hz and at 120 Hz, 6 at 100, 150 and 200 Hz, "
+    "8 at 150 Hz all beat the soft floor on both in-place clips; 6 / 150 Hz is the cylinder env's choice.",
     "The preload costs the support's edges: the §4.6.4 extreme pose, whose COP must reach the toe edge, "
     "falls with it and stands without (its test sets `min_link_load = 0`).",
 ]

@@ -98,6 +98,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let done = out.terminated || out.truncated;
         if step % every == 0 || done {
             let report = policy.tracker(0).last();
+            if std::env::var("FOOTZ").is_ok() {
+                let mut d = Data::new(&robot);
+                let low = |d: &mut Data, q: &[f64], f: usize| {
+                    forward_kinematics(&robot, d, q);
+                    let p = link_pose(&robot, d, f);
+                    robot
+                        .sole(f)
+                        .unwrap()
+                        .corners
+                        .iter()
+                        .map(|c| p.act_point(c).z)
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let (qr, _, _) = env.reference().sample(t);
+                eprintln!(
+                    "Z {t:.3} sim L {:.4} R {:.4} ref L {:.4} R {:.4}",
+                    low(&mut d, &q, feet[0]),
+                    low(&mut d, &q, feet[1]),
+                    low(&mut d, &qr, feet[0]),
+                    low(&mut d, &qr, feet[1])
+                );
+            }
             let e = env.errors();
             let c = env.reference().contacts(t);
             let ground = env.ground();

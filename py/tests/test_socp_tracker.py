@@ -53,7 +53,7 @@ def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
     # Issue 5's must-show, as far as it holds: CMU 02_05 (15.4 s) to its end with the fall guard, on the
     # balanced reference with the dissertation's norm (evals/reports/tracking.md). The closed loop is
     # chaotic (float32 observations alone move a fall by seconds), so it is judged over five floor
-    # frictions: measured 5 of 5 to the end; without the guard the same tracker falls at 4.3-7.0 s.
+    # frictions: measured 5 of 5 to the end; without the guard the same tracker falls, at 11.9-15.1 s.
     runs = [
         geta.baselines.track_clip(clip="cmu_02_05", fall_guard=True, friction=f)
         for f in (0.8, 0.9, 1.0, 1.1, 1.2)
@@ -64,14 +64,14 @@ def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
     assert run["guard_weight"].shape == run["time"].shape
     assert 0.0 < run["guard_weight"].mean() < 1.0
     unguarded = geta.baselines.track_clip(clip="cmu_02_05")
-    assert unguarded["fell"] and unguarded["time"][-1] < 10.0
+    assert unguarded["fell"] and unguarded["time"][-1] < run["clip_duration"] - 0.1
     with pytest.raises(ValueError, match="moment_weight"):
         geta.baselines.track_clip(clip="cmu_02_05", moment_weight=-1.0)
 
 
 def test_the_guarded_policy_steps_as_track_clip_does():
     # SOCPTracker(fall_guard=True) is the policy face of track_clip's guarded run: on the same env from the
-    # first frame its guard weights agree step for step, through the guard's first engagement (step 860).
+    # first frame its guard weights agree step for step, through the guard's first engagement (step 864).
     run = geta.baselines.track_clip(clip="cmu_02_05", fall_guard=True, moment_weight=0.2)
     env = gym.make("geta/MocapTrack-v0", clip="cmu_02_05", start="beginning")
     policy = geta.baselines.SOCPTracker(env, fall_guard=True, moment_weight=0.2)

@@ -66,8 +66,8 @@ pub(crate) mod scene;
 mod settle;
 
 pub use config::{
-    Control, CylinderBalanceConfig, Observe, PushDirection, PHYSICS_DT, POSITION_CONTACT,
-    POSITION_SUBSTEPS, TORQUE_CONTACT, TORQUE_SUBSTEPS,
+    Control, CylinderBalanceConfig, Observe, PushDirection, MASS_MATRIX_INTERVAL, PHYSICS_DT,
+    POSITION_CONTACT, POSITION_SUBSTEPS, TORQUE_CONTACT, TORQUE_SUBSTEPS,
 };
 
 #[cfg(test)]

@@ -3,7 +3,11 @@
 //!
 //! # World
 //! [`crate::sim::rapier::FlatGround`]: the cylinder env's humanoid multibody, torque-pair
-//! actuation, PD servos and sensor suite on a half-space floor (2 ms physics steps, 1 substep).
+//! actuation, PD servos and sensor suite on a half-space floor (2 ms physics steps). Substeps and
+//! contact softness follow the cylinder env's per-control defaults (torque: 6 substeps, 150 Hz;
+//! position: 1 substep, rapier's 60 Hz floor contact), for the same reason: under rapier's soft
+//! floor a torque-controlled foot carrying the robot sank 24 mm (see
+//! [`MocapTrackConfig::contact`]).
 //! The clip is retargeted ([`crate::mocap::retarget`] with [`JointMap::geta`], and by default
 //! the balance filter of [`crate::mocap::balance`]) into a [`Reference`] `q_ref(t)`, `v_ref(t)`,
 //! with contact states, once per process for each clip, robot and `balance_reference`.
@@ -30,7 +34,9 @@ use std::sync::Arc;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::RigidBodyHandle;
 
-use super::cylinder_balance::{Control, KD_PER_KP, KP_PER_EFFORT, OBS_SENSORS};
+use super::cylinder_balance::{
+    Control, KD_PER_KP, KP_PER_EFFORT, MASS_MATRIX_INTERVAL, OBS_SENSORS,
+};
 use crate::dynamics::{center_of_mass, forward_kinematics, link_pose, Data};
 use crate::env::{validate_action, Configure, Env, EnvError, EnvSpec, Episode, StepOutcome};
 use crate::mocap::{self, ContactState, JointMap, Reference, RetargetOptions};
@@ -300,8 +306,10 @@ impl MocapTrack {
             robot,
             &FlatGroundConfig {
                 dt: PHYSICS_DT,
-                substeps: config.substeps,
+                substeps: config.substeps(),
                 floor_friction: 1.0,
+                contact_softness: config.contact(),
+                mass_matrix_interval: MASS_MATRIX_INTERVAL,
                 humanoid: HumanoidConfig {
                     friction: config.friction,
                     ..HumanoidConfig::default()

@@ -11,7 +11,8 @@ class MocapTrackEnv(GetaEnv):
     r"""The full-body humanoid of ``CylinderBalance-v0`` on flat ground, tracking a motion-capture clip.
 
     The robot, its actuation (joint torques applied as torque pairs, clipped to the URDF effort limits, or
-    PD servos), its sensors and the physics (rapier, 2 ms steps, 1 substep) are those of
+    PD servos), its sensors and the physics (rapier, 2 ms steps, the substeps and contact softness of each
+    control mode) are those of
     ``geta/CylinderBalance-v0``; the cylinder is gone and the robot stands on a half-space floor. The clip
     (``clip``: a shipped name, or a BVH, ASF/AMC or DeepMimic file) is retargeted once, at construction, onto
     the robot (``geta.mocap``; Rust ``env_core::mocap::retarget``): robot links are oriented by landmark
@@ -73,7 +74,9 @@ class MocapTrackEnv(GetaEnv):
     | ``control`` | ``"torque"`` | ``"torque"`` or ``"position"`` |
     | ``observe`` | ``"state"`` | ``"state"`` or ``"sensors"`` |
     | ``frame_skip`` | 1 | 2 ms physics steps per env step |
-    | ``substeps`` | 1 | rapier solver substeps |
+    | ``substeps`` | 6 (torque), 1 (position) | rapier solver substeps per physics step, an integer >= 1 |
+    | ``contact_frequency`` | 150 (torque), 60 (position) | natural frequency (Hz, > 0) of the robot's contacts with the floor |
+    | ``contact_damping_ratio`` | 10 | damping ratio (> 0) of those contacts |
     | ``friction`` | 1.0 | Coulomb friction of the robot's colliders (the floor's is 1) |
     | ``sensor_noise`` | 0 | scale of the sensor noise of ``CylinderBalance-v0`` |
     | ``future_frames``, ``future_dt`` | 2, 1/30 | reference frames in the observation and their spacing (s) |
@@ -86,8 +89,9 @@ class MocapTrackEnv(GetaEnv):
     robot's joint map needs raises ``ValueError`` listing them.
 
     ## Version history
-    - v0: initial release. The balance filter of the reference (``balance_reference``) came within v0, before
-      any release.
+    - v0: initial release. Within v0, before any release: the balance filter of the reference
+      (``balance_reference``), and under torque control the cylinder env's stiff contacts (6 substeps,
+      150 Hz; a foot carrying the robot had sunk 24 mm into rapier's default floor).
     """
 
     env_id = "geta/MocapTrack-v0"

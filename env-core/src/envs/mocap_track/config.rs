@@ -1,7 +1,8 @@
 //! Configuration of `geta/MocapTrack-v0`: every field is a kwarg.
 
 use crate::env::{require_non_negative, require_positive, ConfigValue, Configure, EnvError};
-use crate::envs::cylinder_balance::Control;
+use crate::envs::cylinder_balance::{Control, POSITION_SUBSTEPS, TORQUE_CONTACT, TORQUE_SUBSTEPS};
+use crate::sim::rapier::ContactSoftness;
 
 /// Where an episode starts in the clip.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,7 +58,14 @@ pub struct MocapTrackConfig {
     pub control: Control,
     pub observe: Observe,
     pub frame_skip: usize,
-    pub substeps: usize,
+    /// Solver substeps; `None` for the control mode's default (as `CylinderBalance-v0`'s:
+    /// 6 under torque control, 1 under position control).
+    pub substeps: Option<usize>,
+    /// Natural frequency (Hz) and damping ratio of the robot's contacts with the floor; `None`
+    /// for the control mode's default (`CylinderBalance-v0`'s torque contacts, 150 Hz, under
+    /// torque control; rapier's floor default, 60 Hz, under position control; ratio 10).
+    pub contact_frequency: Option<f64>,
+    pub contact_damping_ratio: Option<f64>,
     /// Coulomb friction of the robot's colliders (the floor's is 1).
     pub friction: f64,
     pub sensor_noise: f64,
@@ -85,7 +93,9 @@ impl Default for MocapTrackConfig {
             control: Control::Torque,
             observe: Observe::State,
             frame_skip: 1,
-            substeps: 1,
+            substeps: None,
+            contact_frequency: None,
+            contact_damping_ratio: None,
             friction: 1.0,
             sensor_noise: 0.0,
             future_frames: 2,
@@ -94,6 +104,31 @@ impl Default for MocapTrackConfig {
             weights: TrackingWeights::default(),
             render_ghost: true,
             balance_reference: true,
+        }
+    }
+}
+
+impl MocapTrackConfig {
+    /// Solver substeps per physics step.
+    pub fn substeps(&self) -> usize {
+        self.substeps.unwrap_or(match self.control {
+            Control::Torque => TORQUE_SUBSTEPS,
+            Control::Position => POSITION_SUBSTEPS,
+        })
+    }
+
+    /// Softness of the robot's contacts with the floor. Under torque control rapier's floor
+    /// default let a foot carrying the robot sink 24 mm (cmu_05_12's single support); the
+    /// cylinder env's torque contacts hold it to 3 mm, and the tracker went on from 1.50 s to
+    /// 7.97 s on that clip (median of five frictions) and from 6.86 s to 11.96 s on cmu_02_05.
+    pub fn contact(&self) -> ContactSoftness {
+        let default = match self.control {
+            Control::Torque => TORQUE_CONTACT,
+            Control::Position => ContactSoftness::RAPIER_STATIC_DEFAULT,
+        };
+        ContactSoftness {
+            natural_frequency: self.contact_frequency.unwrap_or(default.natural_frequency),
+            damping_ratio: self.contact_damping_ratio.unwrap_or(default.damping_ratio),
         }
     }
 }
@@ -123,6 +158,8 @@ impl Configure for MocapTrackConfig {
         "observe",
         "frame_skip",
         "substeps",
+        "contact_frequency",
+        "contact_damping_ratio",
         "friction",
         "sensor_noise",
         "future_frames",
@@ -165,7 +202,9 @@ impl Configure for MocapTrackConfig {
                 )?
             }
             "frame_skip" => self.frame_skip = super::super::positive_count(key, value)?,
-            "substeps" => self.substeps = super::super::positive_count(key, value)?,
+            "substeps" => self.substeps = Some(super::super::positive_count(key, value)?),
+            "contact_frequency" => self.contact_frequency = Some(value.as_f64(key)?),
+            "contact_damping_ratio" => self.contact_damping_ratio = Some(value.as_f64(key)?),
             "friction" => self.friction = value.as_f64(key)?,
             "sensor_noise" => self.sensor_noise = value.as_f64(key)?,
             "future_frames" => match value {
@@ -198,6 +237,9 @@ impl Configure for MocapTrackConfig {
             ));
         }
         require_non_negative("friction", self.friction)?;
+        let contact = self.contact();
+        require_positive("contact_frequency", contact.natural_frequency)?;
+        require_positive("contact_damping_ratio", contact.damping_ratio)?;
         require_non_negative("sensor_noise", self.sensor_noise)?;
         require_positive("future_dt", self.future_dt)?;
         require_positive("max_pose_error", self.max_pose_error)?;

@@ -11,7 +11,7 @@ use rapier3d_f64::prelude::*;
 
 use super::contact_readout::{contact_wrench_between, ContactWrench};
 use super::humanoid::{Humanoid, HumanoidConfig};
-use super::world::{FloorConfig, FloorShape, World, WorldConfig};
+use super::world::{ContactSoftness, FloorConfig, FloorShape, World, WorldConfig};
 use crate::env::EnvError;
 use crate::model::Robot;
 
@@ -23,6 +23,10 @@ pub struct FlatGroundConfig {
     pub substeps: usize,
     /// Coulomb friction of the floor (a pair uses the mean with the robot collider's).
     pub floor_friction: f64,
+    /// Softness of the robot's contacts with the floor.
+    pub contact_softness: ContactSoftness,
+    /// Solver substeps between rebuilds of the multibody mass matrix ([`WorldConfig`]).
+    pub mass_matrix_interval: usize,
     pub humanoid: HumanoidConfig,
 }
 
@@ -34,6 +38,8 @@ impl Default for FlatGroundConfig {
             dt: 0.002,
             substeps: 1,
             floor_friction: 1.0,
+            contact_softness: ContactSoftness::RAPIER_STATIC_DEFAULT,
+            mass_matrix_interval: 1,
             humanoid: HumanoidConfig::default(),
         }
     }
@@ -56,6 +62,8 @@ impl FlatGround {
                 friction: config.floor_friction,
             },
             cylinder: None,
+            static_contact_softness: config.contact_softness,
+            mass_matrix_interval: config.mass_matrix_interval,
             ..WorldConfig::default()
         })?;
         let humanoid = Humanoid::build(&mut world, robot, &config.humanoid, q)?;
