@@ -70,7 +70,8 @@ NOTES = [
     "That heel edge is the contact that fails first: optimized 0.5-0.9 m g against simulated 0.6-1.3 m g "
     "(the simulated foot lies flat). Near-straight knees switch the thigh twist between the knee plane "
     "and the foot's heading within a frame (r_hip_yaw steps of 0.6 rad), the remaining |a_ref| peaks.",
-    "Step 1's moment weight (`TrackerConfig::moment_weight`): with the guard, cmu_02_05 stands to its end "
+    "Step 1's moment weight (`TrackerConfig::moment_weight`; the kinematic retarget and the print's step 1, "
+    "before this report's changes): with the guard, cmu_02_05 stands to its end "
     "for weights 0.1, 0.2 and 0.3, falls at ~5 s for 0.4-0.5, 13.2 s for 0.7 and 7.5 s for 1; the robot "
     "then spends ~80% of the steps with the guard's weight above 0.5, i.e. mostly holding the first frame "
     "(joint RMS ~0.3 rad), so this is survival rather than tracking. No other clip gains.",

@@ -51,8 +51,10 @@ pub struct TrackerConfig {
     /// Step 1 minimizes ‖S(w_d − G f)‖ with S = diag(1, 1, 1, m, m, m), m = moment_weight (1: the
     /// print's norm, which weighs 1 N m of base moment like 1 N of force). When w_d is infeasible
     /// (its centre of pressure outside the support) a lighter moment keeps the force, gravity's
-    /// support, and gives up the rotation: with 0.1-0.3 and the fall guard CMU 02_05 stood to its
-    /// end (15.4 s), where 1 fell at 7.5 s (and 0.4-0.5 at ~5 s: the outcome is sensitive).
+    /// support, and gives up the rotation: on the kinematic retarget with the print's step 1 and
+    /// the fall guard, CMU 02_05 stood to its end (15.4 s) with 0.1-0.3, where 1 fell at 7.5 s (and
+    /// 0.4-0.5 at ~5 s: the outcome is sensitive). On the balanced reference with the defaults
+    /// both 1 and 0.2 reach its end (evals/reports/tracking.md).
     pub moment_weight: f64,
     /// Friction coefficient of every contact vertex.
     pub mu: f64,
