@@ -256,9 +256,8 @@ fn shift_pelvis(
     }
 }
 
-/// Runs the filter on the frames `qs` in place (module docs, # Filter); returns the number of
-/// passes that moved the motion.
-pub(super) fn balance(frames: &Frames, qs: &mut [f64], options: &BalanceOptions) -> usize {
+/// Runs the filter on the frames `qs` in place (module docs, # Filter).
+pub(super) fn balance(frames: &Frames, qs: &mut [f64], options: &BalanceOptions) {
     let robot = frames.robot;
     let nq = robot.nq;
     let nf = qs.len() / nq;
@@ -297,7 +296,6 @@ pub(super) fn balance(frames: &Frames, qs: &mut [f64], options: &BalanceOptions)
         ((center_of_mass(robot, &mut data, &q).x - before.x) / 0.01).clamp(0.2, 1.0)
     };
     let mut offsets = vec![Vector2::zeros(); nf];
-    let mut passes = 0;
     for _ in 0..options.iterations {
         let demand = frames.demands(qs);
         let height = demand.iter().map(|d| d.com.z).sum::<f64>() / nf as f64;
@@ -313,7 +311,6 @@ pub(super) fn balance(frames: &Frames, qs: &mut [f64], options: &BalanceOptions)
         if dp.iter().all(|d| d.norm() < options.tolerance) {
             break;
         }
-        passes += 1;
         let dc = cart_table_offsets(&dp, omega, frames.dt);
         for (k, moved) in offsets.iter_mut().enumerate() {
             let total = *moved + dc[k] / ratio;
@@ -323,7 +320,6 @@ pub(super) fn balance(frames: &Frames, qs: &mut [f64], options: &BalanceOptions)
             *moved = total;
         }
     }
-    passes
 }
 
 #[cfg(test)]
