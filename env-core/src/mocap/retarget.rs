@@ -581,12 +581,24 @@ fn plane_frame(u: &Vector3<f64>, w: &Vector3<f64>) -> (Matrix3<f64>, f64) {
     let e1 = u.normalize();
     let n = e1.cross(w);
     let sin_a = n.norm() / w.norm().max(1e-12);
+    // A straight limb spans no plane: any normal to u will do, but not z for a vertical u.
     let e3 = if n.norm() > 1e-12 {
         n.normalize()
-    } else {
+    } else if e1.z.abs() < 0.9 {
         e1.cross(&Vector3::z()).normalize()
+    } else {
+        e1.cross(&Vector3::x()).normalize()
     };
     (Matrix3::from_columns(&[e1, e3.cross(&e1), e3]), sin_a)
+}
+
+/// `a` slerped toward `b` by `alpha`, and `a` itself at 0: a degenerate frame's `b` is arbitrary.
+fn fade(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, alpha: f64) -> UnitQuaternion<f64> {
+    if alpha > 0.0 {
+        quat::slerp(a, b, alpha)
+    } else {
+        *a
+    }
 }
 
 fn rot(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
@@ -959,9 +971,9 @@ pub fn retarget(
                     if let Some((h, kh)) = hint {
                         let (fh, sin_h) =
                             plane_frame(&(p(tri[1]) - p(tri[0])), &(p(h[1]) - p(h[0])));
-                        target = quat::slerp(&target, &(rot(&fh) * kh.inverse()), ramp(sin_h));
+                        target = fade(&target, &(rot(&fh) * kh.inverse()), ramp(sin_h));
                     }
-                    let mut target = quat::slerp(&target, &tri_target, ramp(sin_a));
+                    let mut target = fade(&target, &tri_target, ramp(sin_a));
                     if let Some(fi) = foot {
                         let x = target * Vector3::x();
                         let heading =
@@ -995,6 +1007,17 @@ pub fn retarget(
                 }
             }
         }
+    }
+    if let Some(i) = qs.iter().position(|x| !x.is_finite()) {
+        let (k, c) = (i / nq, i % nq);
+        let coordinate = if c < BASE_NQ {
+            format!("root coordinate {c}")
+        } else {
+            format!("joint {:?}", robot.joints[c - BASE_NQ].name)
+        };
+        return Err(err(format!(
+            "frame {k}: the mocap's landmarks leave {coordinate} undefined (coincident markers?)"
+        )));
     }
     // Continuous, then within the limits.
     for j in 0..robot.joints.len() {
@@ -1256,6 +1279,40 @@ mod tests {
 
     fn joint(robot: &Robot, name: &str) -> usize {
         BASE_NQ + robot.joints.iter().position(|j| j.name == name).unwrap()
+    }
+
+    /// Regression: a limb held exactly straight spans no triangle, and the vertical leg's fallback
+    /// frame (bone × z) was zero, so every joint below it came out NaN without an error.
+    #[test]
+    fn a_straight_vertical_leg_retargets_to_finite_angles() {
+        let robot = humanoid(Feet::Flat);
+        let qs: Vec<Vec<f64>> = (0..30)
+            .map(|_| {
+                let mut q = robot.neutral();
+                q[2] = 1.5;
+                q
+            })
+            .collect();
+        let options = RetargetOptions {
+            correction: None,
+            foot_reach: 0.0,
+            level_feet: false,
+            balance: None,
+            ..RetargetOptions::default()
+        };
+        let motion = robot_motion(&robot, &qs, 1.0 / 60.0);
+        let reference = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
+        for k in 0..reference.num_frames() {
+            let (q, v, a) = reference.frame(k);
+            assert!(
+                q.iter().chain(v).chain(a).all(|x| x.is_finite()),
+                "frame {k}"
+            );
+            for name in ["l_hip_pitch", "l_knee_pitch", "r_hip_pitch", "r_knee_pitch"] {
+                let x = q[joint(&robot, name)];
+                assert!(x.abs() < 1e-6, "frame {k}: {name} = {x}");
+            }
+        }
     }
 
     #[test]
