@@ -5,6 +5,7 @@
 //! The blend law is ours: the text only says "the shorter the time, the larger the weight" and
 //! switches fully below a threshold.
 
+use env_core::mocap::monotone_chain;
 use nalgebra::{Quaternion, UnitQuaternion, Vector2};
 
 use super::ContactError;
@@ -20,36 +21,15 @@ pub struct SupportPolygon {
     pub len: usize,
 }
 
-fn cross(o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
-    (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-}
-
 impl SupportPolygon {
-    /// Andrew's monotone chain on at most [`MAX_SUPPORT`] points (extra points are ignored).
+    /// The convex hull of at most [`MAX_SUPPORT`] points (extra points are ignored).
     pub fn hull(points: &[Vector2<f64>]) -> Self {
         let n = points.len().min(MAX_SUPPORT);
         let mut p = [Vector2::zeros(); MAX_SUPPORT];
         p[..n].copy_from_slice(&points[..n]);
         p[..n].sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
         let mut h = [Vector2::zeros(); 2 * MAX_SUPPORT];
-        let mut k = 0;
-        for i in 0..n {
-            while k >= 2 && cross(&h[k - 2], &h[k - 1], &p[i]) <= 0.0 {
-                k -= 1;
-            }
-            h[k] = p[i];
-            k += 1;
-        }
-        let lower = k + 1;
-        for i in (0..n.saturating_sub(1)).rev() {
-            while k >= lower && cross(&h[k - 2], &h[k - 1], &p[i]) <= 0.0 {
-                k -= 1;
-            }
-            h[k] = p[i];
-            k += 1;
-        }
-        // The chain ends where it began.
-        let len = if n < 3 { n.min(k) } else { k - 1 };
+        let len = monotone_chain(&p[..n], &mut h);
         let mut vertices = [Vector2::zeros(); MAX_SUPPORT];
         vertices[..len].copy_from_slice(&h[..len]);
         SupportPolygon { vertices, len }

@@ -31,7 +31,7 @@ pub use contact::{ContactOptions, ContactState, Contacts, Foot};
 pub use correction::CorrectionOptions;
 pub use error::MocapError;
 pub use motion::{forward_kinematics, Motion, Pose, PoseRates};
-pub use polygon::Polygon;
+pub use polygon::{monotone_chain, Polygon};
 pub use retarget::{retarget, JointMap, Reference, RetargetOptions};
 pub use skeleton::{AxesConversion, Joint, JointDof, Skeleton};
 

@@ -13,34 +13,47 @@ fn cross(o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     (a - o).perp(&(b - o))
 }
 
+/// Andrew's monotone chain over `sorted` (by x, then y): the convex hull's vertices,
+/// counter-clockwise and without collinear ones, written to `out` (room for `2 * sorted.len()`);
+/// returns how many. Fewer than three points are copied as they are. It allocates nothing, so
+/// the tracker can take its support polygon every control step.
+pub fn monotone_chain(sorted: &[Vector2<f64>], out: &mut [Vector2<f64>]) -> usize {
+    let n = sorted.len();
+    if n < 3 {
+        out[..n].copy_from_slice(sorted);
+        return n;
+    }
+    let mut k = 0;
+    for p in sorted {
+        while k >= 2 && cross(&out[k - 2], &out[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        out[k] = *p;
+        k += 1;
+    }
+    // The upper chain may pop back to the last point, not past it.
+    let lower = k + 1;
+    for p in sorted[..n - 1].iter().rev() {
+        while k >= lower && cross(&out[k - 2], &out[k - 1], p) <= 0.0 {
+            k -= 1;
+        }
+        out[k] = *p;
+        k += 1;
+    }
+    // The chain ends where it began.
+    k - 1
+}
+
 impl Polygon {
     /// The convex hull of `points` (Andrew's monotone chain; collinear points dropped).
     pub fn hull(points: &[Vector2<f64>]) -> Polygon {
         let mut s = points.to_vec();
         s.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
         s.dedup_by(|a, b| (*a - *b).norm() < 1e-12);
-        if s.len() < 3 {
-            return Polygon { vertices: s };
-        }
-        let mut hull: Vec<Vector2<f64>> = Vec::with_capacity(s.len() + 1);
-        for pass in 0..2 {
-            let start = hull.len();
-            let mut push = |q: &Vector2<f64>| {
-                while hull.len() >= start + 2
-                    && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
-                {
-                    hull.pop();
-                }
-                hull.push(*q);
-            };
-            if pass == 0 {
-                s.iter().for_each(&mut push);
-            } else {
-                s.iter().rev().for_each(&mut push);
-            }
-            hull.pop();
-        }
-        Polygon { vertices: hull }
+        let mut vertices = vec![Vector2::zeros(); 2 * s.len()];
+        let len = monotone_chain(&s, &mut vertices);
+        vertices.truncate(len);
+        Polygon { vertices }
     }
 
     pub fn vertices(&self) -> &[Vector2<f64>] {
