@@ -4,10 +4,13 @@
 //! number of saturated joints and the fall guard's weight; or, with `ref`, the retargeted
 //! reference itself (contact states, sole corner heights, the fastest joint, |v|, |a|); or, with
 //! `cop`, the centre of pressure the reference demands against its support; `--raw` for the
-//! reference without the balance filter.
+//! reference without the balance filter. `--friction F` sets the floor friction, `--set
+//! kp=100,moment_weight=0.2,...` overrides `TrackerConfig` fields, and `--wrench` adds step 1's
+//! desired and achieved base wrench (/ m g) to each line.
 //!
 //! ```text
 //! cargo run --release -p baselines --example track_diag -- CLIP [EVERY|ref|cop] [--guard] [--raw]
+//!     [--friction F] [--set KEY=VALUE,...] [--wrench]
 //! ```
 
 use baselines::tracking::evaluate::{GUARD_RELEASE, GUARD_RISE, GUARD_T_HI, GUARD_T_LO};
@@ -33,8 +36,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
     ])?;
     config.start = TrackStart::Beginning;
+    let value_of = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+    };
+    if let Some(f) = value_of("--friction") {
+        config.friction = f.parse()?;
+    }
     let mut env = MocapTrack::new(config)?;
-    let mut policy = TrackerPolicy::new(&env, 1, TrackerConfig::default())?;
+    let mut tracker = TrackerConfig::default();
+    for kv in value_of("--set")
+        .map_or("", |s| s.as_str())
+        .split_terminator(',')
+    {
+        set_field(&mut tracker, kv)?;
+    }
+    let show_wrench = args.iter().any(|a| a == "--wrench");
+    let mut policy = TrackerPolicy::new(&env, 1, tracker)?;
     if guard {
         let g = FallGuard::new(policy.first_frame().to_vec(), GUARD_T_LO, GUARD_T_HI)?.with_rates(
             GUARD_RISE,
@@ -120,6 +139,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     low(&mut d, &qr, feet[1])
                 );
             }
+            if show_wrench {
+                let (d, a) = (report.desired_wrench() / mg, report.forces().wrench / mg);
+                let row = |w: &nalgebra::Vector6<f64>| {
+                    w.iter()
+                        .map(|x| format!("{x:+.3}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                };
+                println!(
+                    "{t:6.3} wrench desired [{}] achieved [{}]",
+                    row(&d),
+                    row(&a)
+                );
+            }
             let e = env.errors();
             let c = env.reference().contacts(t);
             let ground = env.ground();
@@ -151,6 +184,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             break;
         }
     }
+    Ok(())
+}
+
+/// Sets one `TrackerConfig` field from `key=value`.
+fn set_field(c: &mut TrackerConfig, kv: &str) -> Result<(), Box<dyn std::error::Error>> {
+    let (key, value) = kv
+        .split_once('=')
+        .ok_or_else(|| format!("--set takes key=value pairs, got {kv:?}"))?;
+    let v: f64 = value.parse()?;
+    let field = match key {
+        "kp" => &mut c.kp,
+        "kd" => &mut c.kd,
+        "kp_c" => &mut c.kp_c,
+        "kd_c" => &mut c.kd_c,
+        "kd_face" => &mut c.kd_face,
+        "moment_weight" => &mut c.moment_weight,
+        "mu" => &mut c.mu,
+        "w_q" => &mut c.w_q,
+        "torque_weight" => &mut c.torque_weight,
+        "sole_margin" => &mut c.sole_margin,
+        "min_link_load" => &mut c.min_link_load,
+        "contact_gate" => &mut c.contact_gate,
+        _ => return Err(format!("--set: no float field {key:?} in TrackerConfig").into()),
+    };
+    *field = v;
     Ok(())
 }
 
