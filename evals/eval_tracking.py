@@ -118,6 +118,23 @@ NOTES = [
     "8 at 150 Hz all beat the soft floor on both in-place clips; 6 / 150 Hz is the cylinder env's choice.",
     "The preload costs the support's edges: the §4.6.4 extreme pose, whose COP must reach the toe edge, "
     "falls with it and stands without (its test sets `min_link_load = 0`).",
+    "PD gains (`TrackerConfig::kp`, `kd`, on every coordinate): 64 / 16, critically damped at 8 rad/s, "
+    "instead of 100 / 20. Unguarded medians over the five frictions (`track_diag CLIP 1000000 --friction F "
+    "--set kp=..,kd=..`, the other defaults): cmu_02_05 12.76 -> 14.88 s, cmu_05_12 7.97 -> 7.96 s, "
+    "deepmimic_walk 0.90 -> 0.98 s, the punch 0.78 s and cmu_07_02 0.29 s unchanged; guarded, cmu_02_05 "
+    "still reaches its end at 5 of 5. Softer gains ask step 1 for less of the wrench the support cannot "
+    "give: 36 / 12 took cmu_02_05 to its end unguarded at 3 of 5 frictions, the first clip tracked to its "
+    "end without the guard, but cmu_05_12 fell at 3.4 s; 49 / 14 gave 15.1 and 4.8 s, 81 / 18 14.7 and "
+    "8.0 s, 150 / 24.5 11.4 and 2.1 s. With 64 / 16, a moment weight of 0.5 took cmu_05_12 to 9.4 s "
+    "(cmu_02_05 14.7 s). The softer gains track looser: cmu_02_05's unguarded joint RMS over its longer "
+    "run is 0.21 rad, against 0.14 at 100 / 20.",
+    "Tried, not kept: bringing the pelvis down where a planted foot's leg, at full stretch, leaves it above "
+    "the floor (cmu_05_12's right foot hung 27 mm up at 1.0-1.1 s and 13 mm at 6.7-6.9 s while the mocap "
+    "had it planted). The reference then lands that foot at 0.98 s instead of 1.2 s, but with kp 100 the "
+    "tracker fell at 2.7 s instead of 8.0 s on cmu_05_12 (median), cmu_07_02 0.29 -> 0.45 s, the walk "
+    "0.90 -> 0.78 s, cmu_02_05 12.8 -> 12.2 s. Capping the base's PD feedback (linear 1-4 m/s², angular "
+    "5-20 rad/s²) cut the clips short too (cmu_02_05 1.1-12.4 s at one friction): the root needs that "
+    "feedback.",
 ]
 
 
@@ -216,7 +233,7 @@ def main() -> None:
     lines = [
         "# SOCP tracker on shipped clips (`python evals/eval_tracking.py`)",
         "",
-        f"Solver `{args.solver}`, default `TrackerConfig` (kp 100, kd 20, mu 0.8, torque weight 1, "
+        f"Solver `{args.solver}`, default `TrackerConfig` (kp 64, kd 16, mu 0.8, torque weight 1, "
         "1 cm sole margin), "
         "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. `reference` is the kinematic "
         "retarget or the balanced one (the env's default); `step 1` is the print's (no preload, the "

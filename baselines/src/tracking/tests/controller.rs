@@ -150,7 +150,7 @@ fn run(
     // The PD law (4.8) on the joints.
     for j in 0..robot.joints.len() {
         let (iq, iv) = (BASE_NQ + j, BASE_NV + j);
-        let want = a_ref[iv] + 20.0 * (0.0 - v[iv]) + 100.0 * (q_ref[iq] - q[iq]);
+        let want = a_ref[iv] + config.kd * (0.0 - v[iv]) + config.kp * (q_ref[iq] - q[iq]);
         assert!((t.last().qdd_des()[iv] - want).abs() < 1e-12);
     }
     (t, q, v)
