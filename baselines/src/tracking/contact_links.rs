@@ -23,7 +23,10 @@ pub const GROUND_FRAME: [Vector3<f64>; 3] = [
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactLink {
     pub link: usize,
+    /// The sole with its corners moved inward by the margin: the contact vertices.
     pub sole: Sole,
+    /// The sole's real corners, in the same order: what touches the floor.
+    pub edges: [Vector3<f64>; 4],
 }
 
 impl ContactLink {
@@ -40,6 +43,7 @@ impl ContactLink {
                 format!("link {name:?} has no box collision to make a sole of"),
             )
         })?;
+        let edges = sole.corners;
         let mut sole = sole;
         let c = sole.corners;
         let half_x = 0.5 * (c[2].x - c[0].x);
@@ -58,7 +62,7 @@ impl ContactLink {
             p.x -= margin * (p.x - center.x).signum();
             p.y -= margin * (p.y - center.y).signum();
         }
-        Ok(ContactLink { link, sole })
+        Ok(ContactLink { link, sole, edges })
     }
 }
 
@@ -111,6 +115,31 @@ pub fn select_vertices(
         }
     }
     out
+}
+
+/// Keeps the vertices whose real sole corner (`edges`, world frame, in the order of `world`) is
+/// lower than `height` above the floor: a planted vertex of the reference carries force only
+/// where the robot's sole is. The corner, not the vertex the margin moved inward, which stands
+/// higher on a tilted sole (6.5 mm at cmu_05_12's toe stand, so the toe never counted).
+pub fn gate_vertices(
+    verts: &mut Vertices,
+    world: &[Vector3<f64>; 4],
+    edges: &[Vector3<f64>; 4],
+    origin: &Vector3<f64>,
+    height: f64,
+) {
+    let mut kept = 0;
+    for v in 0..verts.len {
+        // `rel` is `world[k] - origin` as computed by `select_vertices`, bit for bit.
+        let low = (0..4)
+            .find(|&k| world[k] - origin == verts.rel[v])
+            .map_or(origin.z + verts.rel[v].z, |k| edges[k].z);
+        if low < height {
+            verts.rel[kept] = verts.rel[v];
+            kept += 1;
+        }
+    }
+    verts.len = kept;
 }
 
 /// Writes the G columns of the vertices of one link from column `3 * first` on:

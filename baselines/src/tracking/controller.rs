@@ -21,7 +21,8 @@ use nalgebra::{
 };
 
 use super::contact_links::{
-    link_wrench, select_vertices, write_g_columns, ContactLink, Vertices, MAX_VERTICES,
+    gate_vertices, link_wrench, select_vertices, write_g_columns, ContactLink, Vertices,
+    MAX_VERTICES,
 };
 use super::fall::{FallGuard, SupportPolygon, MAX_SUPPORT};
 use super::pd::{self, LinkError};
@@ -418,15 +419,14 @@ impl Tracker {
             let pose = link_pose(robot, &self.data, l.link);
             let world = l.sole.corners.map(|c| pose.act_point(&c));
             let mut verts = select_vertices(r.contacts[i], &world, &pose.translation);
-            // A planted vertex of the reference carries force only where the robot's sole is.
-            let mut kept = 0;
-            for v in 0..verts.len {
-                if (pose.translation + verts.rel[v]).z < self.config.contact_gate {
-                    verts.rel[kept] = verts.rel[v];
-                    kept += 1;
-                }
-            }
-            verts.len = kept;
+            let edges = l.edges.map(|c| pose.act_point(&c));
+            gate_vertices(
+                &mut verts,
+                &world,
+                &edges,
+                &pose.translation,
+                self.config.contact_gate,
+            );
             self.vertices[i] = verts;
             self.link_j[i].copy_from(jacobian(
                 robot,

@@ -1,5 +1,6 @@
 mod controller;
 mod fall;
+mod gate;
 mod pd;
 mod spread;
 mod step1;
