@@ -31,16 +31,19 @@ import geta
 CLIPS = ["cmu_02_05", "cmu_05_12", "deepmimic_punch", "cmu_07_02", "deepmimic_walk"]
 COMPONENTS = ["f_x", "f_y", "f_z", "m_x", "m_y", "m_z"]
 REPORTS = pathlib.Path(__file__).parent / "reports"
-# (reference, step 1, fall guard, moment weight). Step 1 is the print's (no preload, the reference's
-# contacts trusted) or ours (the defaults: a 5% preload per contact link, contacts gated at 5 mm). The
-# dissertation's tracker on the kinematic retarget, alone and in the previous report's best survival
-# setting; then the default tracker (balanced reference) alone, with the guard, and with a lighter moment.
+# (reference, step 1, fall guard, moment weight, PD gains kp / kd). Step 1 is the print's (no preload, the
+# reference's contacts trusted) or ours (the defaults: a 5% preload per contact link, contacts gated at
+# 5 mm). The dissertation's tracker on the kinematic retarget, alone and in the previous report's best
+# survival setting; then the default tracker (balanced reference) alone, with softer gains, with the guard,
+# and with a lighter moment.
+DEFAULT_GAINS = (56.0, 18.0)
 SETTINGS = [
-    ("kinematic", "print", False, 1.0),
-    ("kinematic", "print", True, 0.2),
-    ("balanced", "ours", False, 1.0),
-    ("balanced", "ours", True, 1.0),
-    ("balanced", "ours", True, 0.2),
+    ("kinematic", "print", False, 1.0, DEFAULT_GAINS),
+    ("kinematic", "print", True, 0.2, DEFAULT_GAINS),
+    ("balanced", "ours", False, 1.0, DEFAULT_GAINS),
+    ("balanced", "ours", False, 1.0, (49.0, 20.0)),
+    ("balanced", "ours", True, 1.0, DEFAULT_GAINS),
+    ("balanced", "ours", True, 0.2, DEFAULT_GAINS),
 ]
 STEP1 = {
     "print": {"min_link_load": 0.0, "contact_gate": float("inf")},
@@ -118,16 +121,23 @@ NOTES = [
     "8 at 150 Hz all beat the soft floor on both in-place clips; 6 / 150 Hz is the cylinder env's choice.",
     "The preload costs the support's edges: the §4.6.4 extreme pose, whose COP must reach the toe edge, "
     "falls with it and stands without (its test sets `min_link_load = 0`).",
-    "PD gains (`TrackerConfig::kp`, `kd`, on every coordinate): 64 / 16, critically damped at 8 rad/s, "
-    "instead of 100 / 20. Unguarded medians over the five frictions (`track_diag CLIP 1000000 --friction F "
-    "--set kp=..,kd=..`, the other defaults): cmu_02_05 12.76 -> 14.88 s, cmu_05_12 7.97 -> 7.96 s, "
-    "deepmimic_walk 0.90 -> 0.98 s, the punch 0.78 s and cmu_07_02 0.29 s unchanged; guarded, cmu_02_05 "
-    "still reaches its end at 5 of 5. Softer gains ask step 1 for less of the wrench the support cannot "
-    "give: 36 / 12 took cmu_02_05 to its end unguarded at 3 of 5 frictions, the first clip tracked to its "
-    "end without the guard, but cmu_05_12 fell at 3.4 s; 49 / 14 gave 15.1 and 4.8 s, 81 / 18 14.7 and "
-    "8.0 s, 150 / 24.5 11.4 and 2.1 s. With 64 / 16, a moment weight of 0.5 took cmu_05_12 to 9.4 s "
-    "(cmu_02_05 14.7 s). The softer gains track looser: cmu_02_05's unguarded joint RMS over its longer "
-    "run is 0.21 rad, against 0.14 at 100 / 20.",
+    "PD gains (`TrackerConfig::kp`, `kd`, on every coordinate, the base's included): 56 / 18 (7.5 rad/s, "
+    "damping ratio 1.2) instead of 100 / 20. Softer gains ask step 1 for less of the wrench the support "
+    "cannot give when the robot strays (`track_diag CLIP 1000000 --wrench`: at 100 / 20 cmu_02_05 asked "
+    "for 0.61 m g of lateral force at 12.6 s and got 0.30), stiffer ones follow the clip closer. Unguarded "
+    "medians over the five frictions from `track_diag CLIP 1000000 --friction F --set kp=..,kd=..` "
+    "(cmu_02_05, then cmu_05_12; before the gate fix below, 100 / 20: 12.8 and 8.0 s, 64 / 16: 14.9 and "
+    "8.0 s), after it: 64 / 16 14.8 and 9.7 s, 56 / 18 15.3 (2 of 5 to the end) and 9.3 s, 49 / 20 the "
+    "end at 5 of 5 and 4.8 s, 36 / 12 the end at 3 of 5 and 3.6 s, 64 / 20 15.2 and 7.1 s, 60 / 18 15.2 "
+    "and 7.2 s. The outcome is chaotic in the gains, and the Python runs of this table differ from "
+    "track_diag's in the last bits. Base and joints must move together: a base at 36 / 12 or 25 / 10 "
+    "under joints at 64 / 16 fell at 3 s, a base at 100 / 20 held cmu_05_12 only 1.5 s.",
+    "The contact gate now reads each vertex's real sole corner. It had read the vertex the 1 cm sole "
+    "margin moves inward, which a sole pitched 40° onto its toes (cmu_05_12 from 3 s) holds 6.5 mm up, "
+    "above the 5 mm gate: the toe the reference stood on never carried force and the robot balanced on "
+    "one foot (test `a_sole_on_its_toe_edge_passes_the_gate_by_its_real_corner`). At 64 / 16: cmu_05_12 "
+    "7.96 -> 9.66 s, cmu_07_02 0.29 -> 0.37 s, the punch 0.78 -> 0.84 s, the walk 0.98 -> 1.02 s, "
+    "cmu_02_05 14.88 -> 14.84 s (track_diag medians).",
     "Tried, not kept: bringing the pelvis down where a planted foot's leg, at full stretch, leaves it above "
     "the floor (cmu_05_12's right foot hung 27 mm up at 1.0-1.1 s and 13 mm at 6.7-6.9 s while the mocap "
     "had it planted). The reference then lands that foot at 0.98 s instead of 1.2 s, but with kp 100 the "
@@ -183,7 +193,7 @@ def main() -> None:
     REPORTS.mkdir(exist_ok=True)
     rows, runs = [], {}
     for clip in args.clips:
-        for reference, step1, guard, moment in SETTINGS:
+        for reference, step1, guard, moment, (kp, kd) in SETTINGS:
             reached_all = []
             for friction in FRICTIONS:
                 start = time.perf_counter()
@@ -191,6 +201,8 @@ def main() -> None:
                     solver=args.solver,
                     fall_guard=guard,
                     moment_weight=moment,
+                    kp=kp,
+                    kd=kd,
                     **STEP1[step1],
                     clip=clip,
                     friction=friction,
@@ -200,7 +212,7 @@ def main() -> None:
                     wall, shown = time.perf_counter() - start, run
                 reached_all.append(run["time"][-1])
             run = shown
-            runs[clip, reference, step1, guard, moment] = run
+            runs[clip, reference, step1, guard, moment, (kp, kd)] = run
             reached = run["time"][-1]
             ends = sum(t >= run["clip_duration"] - 0.01 for t in reached_all)
             wrench = np.sqrt(np.mean((run["optimized"] - run["simulated"]) ** 2, axis=0)) / run["weight"]
@@ -217,13 +229,14 @@ def main() -> None:
                 ended = "diverged"
             guarded = f"{np.mean(run['guard_weight'] > 0.5):.2f}" if guard else "off"
             rows.append(
-                f"| {clip} | {run['clip_duration']:.2f} | {reference} | {step1} | {guarded} | {moment} "
-                f"| {reached:.2f} | {ended} | {np.median(reached_all):.2f} | {ends}/{len(FRICTIONS)} "
+                f"| {clip} | {run['clip_duration']:.2f} | {reference} | {step1} | {kp:g} / {kd:g} "
+                f"| {guarded} | {moment} | {reached:.2f} | {ended} | {np.median(reached_all):.2f} "
+                f"| {ends}/{len(FRICTIONS)} "
                 f"| {joint:.3f} | {root:.3f} | {feet} | {wall:.1f} |"
             )
             print(rows[-1], flush=True)
     first = args.clips[0]
-    plotted = SETTINGS[3]
+    plotted = SETTINGS[4]
     plot_wrench(
         runs[(first, *plotted)],
         f"{first}: left foot, optimized vs simulated ({args.solver}, {plotted[0]} reference, "
@@ -233,12 +246,13 @@ def main() -> None:
     lines = [
         "# SOCP tracker on shipped clips (`python evals/eval_tracking.py`)",
         "",
-        f"Solver `{args.solver}`, default `TrackerConfig` (kp 64, kd 16, mu 0.8, torque weight 1, "
+        f"Solver `{args.solver}`, default `TrackerConfig` (mu 0.8, torque weight 1, "
         "1 cm sole margin), "
         "`geta/MocapTrack-v0` from the first frame, 2 ms control steps. `reference` is the kinematic "
         "retarget or the balanced one (the env's default); `step 1` is the print's (no preload, the "
         "reference's contacts trusted: `min_link_load=0`, `contact_gate=inf`) or ours (the defaults, "
-        "`min_link_load=0.05`, `contact_gate=0.005`); `guard` is off, or the fraction of steps with the fall "
+        "`min_link_load=0.05`, `contact_gate=0.005`); `gains` are the PD gains kp / kd of (4.8) (the default "
+        "56 / 18); `guard` is off, or the fraction of steps with the fall "
         "guard's blend weight above 0.5 (the robot then tracks the clip's first frame rather than the "
         "clip); `m` is step 1's moment weight (`TrackerConfig::moment_weight`, 1 the dissertation's norm). "
         "`reached` and the columns after `ends` are the run at floor friction 1 (the env's default): "
@@ -247,9 +261,9 @@ def main() -> None:
         "body weight (m g, and m g · 1 m), falling steps included. `median` and `ends` are over the "
         "frictions 0.8, 0.9, 1.0, 1.1 and 1.2.",
         "",
-        "| clip | duration (s) | reference | step 1 | guard | m | reached (s) | ended | median (s) | ends "
-        "| joint RMS (rad) | root RMS (m) | left force / moment | right force / moment | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| clip | duration (s) | reference | step 1 | gains | guard | m | reached (s) | ended | median (s) "
+        "| ends | joint RMS (rad) | root RMS (m) | left force / moment | right force / moment | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"![left-foot wrench of {first}](tracking_wrench.png)",

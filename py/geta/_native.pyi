@@ -121,6 +121,8 @@ class SocpTrackerPolicy:
         moment_weight: float = 1.0,
         min_link_load: float = 0.05,
         contact_gate: float = 0.005,
+        kp: float = 56.0,
+        kd: float = 18.0,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...
@@ -136,6 +138,8 @@ def track_clip(
     moment_weight: float = 1.0,
     min_link_load: float = 0.05,
     contact_gate: float = 0.005,
+    kp: float = 56.0,
+    kd: float = 18.0,
 ) -> dict[str, Any]: ...
 
 # Control design and the single LqrBalance loop (baselines::control, baselines::balance).

@@ -226,6 +226,7 @@ class SOCPTracker:
             ``track_clip``.
         contact_gate: the height (m) under which a sole corner may carry the reference's contact, as in
             ``track_clip``.
+        kp, kd: the PD gains (4.8) on every coordinate, base included, as in ``track_clip``.
     """
 
     def __init__(
@@ -237,6 +238,8 @@ class SOCPTracker:
         moment_weight: float = 1.0,
         min_link_load: float = 0.05,
         contact_gate: float = 0.005,
+        kp: float = 56.0,
+        kd: float = 18.0,
     ):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != "geta/MocapTrack-v0":
@@ -252,6 +255,8 @@ class SOCPTracker:
             moment_weight=float(moment_weight),
             min_link_load=float(min_link_load),
             contact_gate=float(contact_gate),
+            kp=float(kp),
+            kd=float(kd),
         )
         self.num_envs = num_envs
 
@@ -283,6 +288,8 @@ def track_clip(
     moment_weight: float = 1.0,
     min_link_load: float = 0.05,
     contact_gate: float = 0.005,
+    kp: float = 56.0,
+    kd: float = 18.0,
     **env_kwargs,
 ) -> dict[str, Any]:
     """Tracks one clip of ``geta/MocapTrack-v0(**env_kwargs)`` from its first frame to its end (or a fall)
@@ -294,7 +301,8 @@ def track_clip(
     under step 1's forces, so a planted foot is not unloaded and lifted; 0 for the dissertation's step 1).
     ``contact_gate`` is the height (m) under which a sole corner may carry the reference's contact (a foot
     that lands late carries nothing until it arrives; ``float("inf")`` trusts the reference, as the
-    dissertation does).
+    dissertation does). ``kp`` and ``kd`` are the PD gains (4.8) on every coordinate, the base's included
+    (the dissertation prints none; softer gains ask step 1 for less wrench than the support can give).
 
     Returns per-step arrays ``time`` (reference time), ``joint_error`` (RMS, rad), ``root_error`` (m),
     ``root_angle`` (rad), ``optimized`` and ``simulated`` foot wrenches (steps × 2 × 6: left/right,
@@ -309,6 +317,8 @@ def track_clip(
         moment_weight=moment_weight,
         min_link_load=min_link_load,
         contact_gate=contact_gate,
+        kp=kp,
+        kd=kd,
     )
 
 

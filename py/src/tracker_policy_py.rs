@@ -64,10 +64,10 @@ impl PySocpTrackerPolicy {
 
 #[pymethods]
 impl PySocpTrackerPolicy {
-    /// `fall_guard`, `moment_weight`, `min_link_load` and `contact_gate` as in `track_clip`, which
-    /// runs the same guard.
+    /// `fall_guard`, `moment_weight`, `min_link_load`, `contact_gate`, `kp` and `kd` as in
+    /// `track_clip`, which runs the same guard.
     #[new]
-    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005))]
+    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005, kp=56.0, kd=18.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         env_kwargs: &Bound<'_, PyDict>,
@@ -78,12 +78,16 @@ impl PySocpTrackerPolicy {
         moment_weight: f64,
         min_link_load: f64,
         contact_gate: f64,
+        kp: f64,
+        kd: f64,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
         let config = TrackerConfig {
             moment_weight,
             min_link_load,
             contact_gate,
+            kp,
+            kd,
             ..config(solver, minimize)?
         };
         config.validate().map_err(value_error)?;
@@ -147,9 +151,10 @@ impl PySocpTrackerPolicy {
 /// `moment_weight` weighs the base moment in step 1's norm (`TrackerConfig::moment_weight`), and
 /// `min_link_load` is each contact link's least share of the weight (`TrackerConfig::min_link_load`),
 /// and `contact_gate` the height (m) under which a sole corner may carry the reference's contact
-/// (`TrackerConfig::contact_gate`; inf trusts the reference).
+/// (`TrackerConfig::contact_gate`; inf trusts the reference); `kp`, `kd` are the PD gains (4.8)
+/// on every coordinate (`TrackerConfig::kp`, `kd`).
 #[pyfunction]
-#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005))]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005, kp=56.0, kd=18.0))]
 #[allow(clippy::too_many_arguments)]
 fn track_clip<'py>(
     py: Python<'py>,
@@ -160,12 +165,16 @@ fn track_clip<'py>(
     moment_weight: f64,
     min_link_load: f64,
     contact_gate: f64,
+    kp: f64,
+    kd: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
     let config = TrackerConfig {
         moment_weight,
         min_link_load,
         contact_gate,
+        kp,
+        kd,
         ..config(solver, minimize)?
     };
     config.validate().map_err(value_error)?;

@@ -53,7 +53,7 @@ def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
     # Issue 5's must-show, as far as it holds: CMU 02_05 (15.4 s) to its end with the fall guard, on the
     # balanced reference with the dissertation's norm (evals/reports/tracking.md). The closed loop is
     # chaotic (float32 observations alone move a fall by seconds), so it is judged over five floor
-    # frictions: measured 5 of 5 to the end; without the guard the same tracker falls, at 11.9-15.1 s.
+    # frictions: measured 5 of 5 to the end; without the guard the same tracker falls, at 14.2-15.2 s.
     runs = [
         geta.baselines.track_clip(clip="cmu_02_05", fall_guard=True, friction=f)
         for f in (0.8, 0.9, 1.0, 1.1, 1.2)
@@ -67,6 +67,21 @@ def test_the_guarded_tracker_stands_through_a_whole_in_place_clip():
     assert unguarded["fell"] and unguarded["time"][-1] < run["clip_duration"] - 0.1
     with pytest.raises(ValueError, match="moment_weight"):
         geta.baselines.track_clip(clip="cmu_02_05", moment_weight=-1.0)
+
+
+def test_softer_gains_track_a_whole_in_place_clip_without_the_guard():
+    # The same clip unguarded at PD gains 49 / 20 (the default 56 / 18 falls in its last second):
+    # measured 4 of 5 frictions to the end (evals/reports/tracking.md).
+    runs = [
+        geta.baselines.track_clip(clip="cmu_02_05", kp=49.0, kd=20.0, friction=f)
+        for f in (0.8, 0.9, 1.0, 1.1, 1.2)
+    ]
+    ended = [not r["fell"] and r["time"][-1] >= r["clip_duration"] - 0.01 for r in runs]
+    assert sum(ended) >= 3, [r["time"][-1] for r in runs]
+    with pytest.raises(ValueError, match="kp"):
+        geta.baselines.track_clip(clip="cmu_02_05", kp=-1.0)
+    with pytest.raises(ValueError, match="kd"):
+        geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"), kd=float("nan"))
 
 
 def test_the_guarded_policy_steps_as_track_clip_does():

@@ -37,13 +37,14 @@ use super::{
 /// are ours.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackerConfig {
-    /// k_p, k_d of (4.8), on every generalized coordinate (the base's included): critically damped
-    /// at 8 rad/s. Stiffer gains ask step 1 for more wrench than the support gives whenever the
-    /// robot strays, softer ones lag the clip. Unguarded medians over floor frictions 0.8-1.2 with
-    /// the other defaults (`track_diag --friction F --set kp=..,kd=..`): cmu_02_05 (15.4 s) fell
-    /// at 12.8 s with 100 / 20 (10 rad/s), 14.9 s with 64 / 16, and reached its end at 3 of 5
-    /// frictions with 36 / 12 (6 rad/s), where cmu_05_12 fell at 3.4 s instead of 8.0 s (64 / 16:
-    /// 8.0 s); deepmimic_walk 0.90 -> 0.98 s, the punch and cmu_07_02 unchanged.
+    /// k_p, k_d of (4.8), on every generalized coordinate (the base's included): 7.5 rad/s, damping
+    /// ratio 1.2. Stiffer gains ask step 1 for more wrench than the support gives whenever the
+    /// robot strays, softer ones lag the clip, and base and joints must match (a softer base alone
+    /// fell at 3 s). Unguarded medians over floor frictions 0.8-1.2 with the other defaults
+    /// (`track_diag CLIP 1000000 --friction F --set kp=..,kd=..`; cmu_02_05 is 15.4 s long,
+    /// cmu_05_12 11.3 s): 100 / 20 12.8 and 8.0 s (before the gate read real corners), 64 / 16
+    /// 14.8 and 9.7 s, 56 / 18 15.3 (2 of 5 to the end) and 9.3 s, 49 / 20 the end at 5 of 5 and
+    /// 4.8 s, 36 / 12 the end at 3 of 5 and 3.6 s. The outcome is chaotic in the gains.
     pub kp: f64,
     pub kd: f64,
     /// k_pc, k_dc of (4.9) for the contact links.
@@ -109,8 +110,8 @@ pub struct TrackerConfig {
 impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
-            kp: 64.0,
-            kd: 16.0,
+            kp: 56.0,
+            kd: 18.0,
             kp_c: 100.0,
             kd_c: 20.0,
             kd_face: 5.0,
