@@ -64,7 +64,7 @@ const MIN_REMAINING: f64 = 0.1;
 const DIVERGED_POSITION: f64 = 100.0;
 const DIVERGED_SPEED: f64 = 50.0;
 
-pub const INFO_KEYS: [&str; 17] = [
+pub const INFO_KEYS: [&str; 18] = [
     "reward_pose",
     "reward_velocity",
     "reward_end_effector",
@@ -81,6 +81,7 @@ pub const INFO_KEYS: [&str; 17] = [
     "right_contact",
     "reference_left_contact",
     "reference_right_contact",
+    "limit_violation",
     "diverged",
 ];
 
@@ -594,6 +595,9 @@ impl Env for MocapTrack {
             flag(self.contact[1]),
             planted(0),
             planted(1),
+            self.ground
+                .humanoid
+                .limit_violation(&self.q[crate::model::BASE_NQ..]),
             flag(self.diverged),
         ];
         out.copy_from_slice(&values);

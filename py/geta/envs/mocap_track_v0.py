@@ -62,7 +62,9 @@ class MocapTrackEnv(GetaEnv):
     The reward terms, ``phase``, ``time`` (s since reset), ``reference_time`` (s in the clip), ``joint_error``
     (RMS joint-angle error, rad), ``root_error`` (m), ``pose_error`` (the termination's mean position error,
     m), ``fallen``, ``left_contact`` / ``right_contact`` (foot presses on the floor),
-    ``reference_left_contact`` / ``reference_right_contact`` (the reference foot is planted) and ``diverged``.
+    ``reference_left_contact`` / ``reference_right_contact`` (the reference foot is planted),
+    ``limit_violation`` (rad by which the joint angles are outside their URDF ranges, summed: rapier stops
+    only the revolute joints, not the spherical hips, ankles, waist and shoulders) and ``diverged``.
 
     ## Arguments
     | kwarg | default | meaning |
@@ -91,7 +93,8 @@ class MocapTrackEnv(GetaEnv):
     ## Version history
     - v0: initial release. Within v0, before any release: the balance filter of the reference
       (``balance_reference``), and under torque control the cylinder env's stiff contacts (6 substeps,
-      150 Hz; a foot carrying the robot had sunk 24 mm into rapier's default floor).
+      150 Hz; a foot carrying the robot had sunk 24 mm into rapier's default floor), and
+      ``info["limit_violation"]``.
     """
 
     env_id = "geta/MocapTrack-v0"

@@ -103,6 +103,53 @@ fn without_torques_the_robot_falls_and_the_episode_terminates() {
     );
 }
 
+/// rapier limits only the revolute joints; a spherical ankle driven past its range must show in
+/// `info["limit_violation"]` (the SOCP tracker took cmu_05_12's left ankle yaw to 2.1 rad against
+/// a ±0.4 rad range).
+#[test]
+fn an_ankle_driven_past_its_range_reports_the_limit_violation() {
+    let mut e = env(&[
+        ("clip", ConfigValue::Str("cmu_02_05".into())),
+        ("start", ConfigValue::Str("beginning".into())),
+    ]);
+    e.reset(Some(0)).unwrap();
+    let key = INFO_KEYS
+        .iter()
+        .position(|&s| s == "limit_violation")
+        .unwrap();
+    let mut info = vec![0.0; INFO_KEYS.len()];
+    e.info(&mut info);
+    assert!(
+        info[key] < 1e-6,
+        "the clip's first frame is inside the ranges: {}",
+        info[key]
+    );
+    let yaw = e
+        .robot()
+        .joints
+        .iter()
+        .position(|j| j.name == "l_ankle_yaw")
+        .unwrap();
+    let (lo, hi) = {
+        let l = e.robot().joints[yaw].limits;
+        (l.lower, l.upper)
+    };
+    let mut action = vec![0.0; e.spec().action_dim];
+    action[yaw] = 1.0;
+    for _ in 0..100 {
+        e.step(&action).unwrap();
+    }
+    e.info(&mut info);
+    let (q, _) = e.robot_state();
+    let past = (q[crate::model::BASE_NQ + yaw] - hi).max(lo - q[crate::model::BASE_NQ + yaw]);
+    assert!(
+        past > 0.05,
+        "full yaw torque for 0.2 s left the ankle at {}",
+        q[crate::model::BASE_NQ + yaw]
+    );
+    assert!(info[key] >= past - 1e-12, "{} < {past}", info[key]);
+}
+
 #[test]
 fn the_observation_holds_state_phase_and_future_frames() {
     let mut e = env(&[
