@@ -142,9 +142,11 @@ def screenshot(url, path, tmp_path):
 
 
 def screenshot_until(url, stem, tmp_path, done):
-    """Up to three screenshots, until ``done(shot)``; the last one taken."""
+    """Up to five screenshots, until ``done(shot)``; the last one taken. Three were not always enough: a
+    clean-clone run beside a build and two evals (load ~4 on 2 cores) captured the page before the
+    cylinder arrived all three times."""
     shot = None
-    for attempt in range(3):
+    for attempt in range(5):
         taken = screenshot(url, tmp_path / f"{stem}{attempt}.png", tmp_path)
         shot = taken if taken is not None else shot
         if taken is not None and done(taken):
