@@ -1277,6 +1277,18 @@ mod tests {
         Motion::new("robot", skeleton, dt, roots, rots).unwrap()
     }
 
+    /// Options for a clip in the air: no floor for a foot to reach, stand level or balance on (the
+    /// clip's fitted floor lies under its lowest markers, which a slow sole touches now and then).
+    fn in_the_air() -> RetargetOptions {
+        RetargetOptions {
+            correction: None,
+            foot_reach: 0.0,
+            level_feet: false,
+            balance: None,
+            ..RetargetOptions::default()
+        }
+    }
+
     fn joint(robot: &Robot, name: &str) -> usize {
         BASE_NQ + robot.joints.iter().position(|j| j.name == name).unwrap()
     }
@@ -1293,13 +1305,7 @@ mod tests {
                 q
             })
             .collect();
-        let options = RetargetOptions {
-            correction: None,
-            foot_reach: 0.0,
-            level_feet: false,
-            balance: None,
-            ..RetargetOptions::default()
-        };
+        let options = in_the_air();
         let motion = robot_motion(&robot, &qs, 1.0 / 60.0);
         let reference = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
         for k in 0..reference.num_frames() {
@@ -1360,15 +1366,7 @@ mod tests {
             })
             .collect();
         let motion = robot_motion(&robot, &qs, dt);
-        // In the air: no floor for a foot to reach, stand level or balance on (the clip's fitted
-        // floor lies under its lowest markers, which a slow sole touches now and then).
-        let options = RetargetOptions {
-            correction: None,
-            foot_reach: 0.0,
-            level_feet: false,
-            balance: None,
-            ..RetargetOptions::default()
-        };
+        let options = in_the_air();
         let reference = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
         assert!((reference.scale() - 1.0).abs() < 1e-12);
         assert_eq!(reference.num_frames(), qs.len());
@@ -1481,15 +1479,7 @@ mod tests {
             ("l_elbow_pitch", -0.9, 0.3),
         ];
         let qs = sine_motion(&robot, &moving, 180, dt);
-        // In the air: no floor for a foot to reach, stand level or balance on (the clip's fitted
-        // floor lies under its lowest markers, which a slow sole touches now and then).
-        let options = RetargetOptions {
-            correction: None,
-            foot_reach: 0.0,
-            level_feet: false,
-            balance: None,
-            ..RetargetOptions::default()
-        };
+        let options = in_the_air();
         let motion = robot_motion(&robot, &qs, dt);
         let r = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
         let (mut worst_v, mut worst_a, mut worst_base) = (0.0f64, 0.0f64, 0.0f64);
@@ -1539,15 +1529,7 @@ mod tests {
             ("l_elbow_pitch", -1.0, 0.2),
         ];
         let qs = sine_motion(&robot, &moving, 120, dt);
-        // In the air: no floor for a foot to reach, stand level or balance on (the clip's fitted
-        // floor lies under its lowest markers, which a slow sole touches now and then).
-        let options = RetargetOptions {
-            correction: None,
-            foot_reach: 0.0,
-            level_feet: false,
-            balance: None,
-            ..RetargetOptions::default()
-        };
+        let options = in_the_air();
         let motion = robot_motion(&robot, &qs, dt);
         let r = retarget(&motion, &robot, &JointMap::geta(), &options).unwrap();
         let (roll, pitch) = (
