@@ -70,6 +70,8 @@ impl ContactLink {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Vertices {
     pub rel: [Vector3<f64>; MAX_VERTICES],
+    /// The sole corner (0-3) each vertex is.
+    pub corner: [usize; MAX_VERTICES],
     pub len: usize,
 }
 
@@ -88,13 +90,14 @@ pub fn select_vertices(
     origin: &Vector3<f64>,
 ) -> Vertices {
     let mut out = Vertices::default();
-    let mut push = |p: &Vector3<f64>| {
-        out.rel[out.len] = p - origin;
+    let mut push = |k: usize| {
+        out.rel[out.len] = world[k] - origin;
+        out.corner[out.len] = k;
         out.len += 1;
     };
     match state {
         ContactState::None => {}
-        ContactState::Face => world.iter().for_each(&mut push),
+        ContactState::Face => (0..4).for_each(&mut push),
         ContactState::Edge => {
             // Corners run around the sole, so (k, k+1) are its four edges.
             let k = (0..4)
@@ -104,38 +107,29 @@ pub fn select_vertices(
                     ha.total_cmp(&hb)
                 })
                 .unwrap_or(0);
-            push(&world[k]);
-            push(&world[(k + 1) % 4]);
+            push(k);
+            push((k + 1) % 4);
         }
         ContactState::Point => {
             let k = (0..4)
                 .min_by(|&a, &b| world[a].z.total_cmp(&world[b].z))
                 .unwrap_or(0);
-            push(&world[k]);
+            push(k);
         }
     }
     out
 }
 
-/// Keeps the vertices whose real sole corner (`edges`, world frame, in the order of `world`) is
-/// lower than `height` above the floor: a planted vertex of the reference carries force only
-/// where the robot's sole is. The corner, not the vertex the margin moved inward, which stands
-/// higher on a tilted sole (6.5 mm at cmu_05_12's toe stand, so the toe never counted).
-pub fn gate_vertices(
-    verts: &mut Vertices,
-    world: &[Vector3<f64>; 4],
-    edges: &[Vector3<f64>; 4],
-    origin: &Vector3<f64>,
-    height: f64,
-) {
+/// Keeps the vertices whose real sole corner (`edges`, world frame, corner order) is lower than
+/// `height` above the floor: a planted vertex of the reference carries force only where the
+/// robot's sole is. The corner, not the vertex the margin moved inward, which stands higher on a
+/// tilted sole (6.5 mm at cmu_05_12's toe stand, so the toe never counted).
+pub fn gate_vertices(verts: &mut Vertices, edges: &[Vector3<f64>; 4], height: f64) {
     let mut kept = 0;
     for v in 0..verts.len {
-        // `rel` is `world[k] - origin` as computed by `select_vertices`, bit for bit.
-        let low = (0..4)
-            .find(|&k| world[k] - origin == verts.rel[v])
-            .map_or(origin.z + verts.rel[v].z, |k| edges[k].z);
-        if low < height {
+        if edges[verts.corner[v]].z < height {
             verts.rel[kept] = verts.rel[v];
+            verts.corner[kept] = verts.corner[v];
             kept += 1;
         }
     }

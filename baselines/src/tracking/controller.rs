@@ -421,13 +421,7 @@ impl Tracker {
             let world = l.sole.corners.map(|c| pose.act_point(&c));
             let mut verts = select_vertices(r.contacts[i], &world, &pose.translation);
             let edges = l.edges.map(|c| pose.act_point(&c));
-            gate_vertices(
-                &mut verts,
-                &world,
-                &edges,
-                &pose.translation,
-                self.config.contact_gate,
-            );
+            gate_vertices(&mut verts, &edges, self.config.contact_gate);
             self.vertices[i] = verts;
             self.link_j[i].copy_from(jacobian(
                 robot,

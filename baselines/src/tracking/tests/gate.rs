@@ -35,17 +35,17 @@ fn a_sole_on_its_toe_edge_passes_the_gate_by_its_real_corner() {
             .fold(f64::INFINITY, f64::min);
         // The vertex itself is above a 5 mm gate: gating on it would drop the toe.
         assert!(lowest_vertex > 0.005, "{lowest_vertex}");
-        gate_vertices(&mut verts, &world, &edges, &origin, 0.005);
+        gate_vertices(&mut verts, &edges, 0.005);
         assert_eq!(verts.len, n, "{state:?}");
     }
     // A face contact keeps only the toe's two corners: the heel is in the air.
     let mut verts = select_vertices(ContactState::Face, &world, &origin);
-    gate_vertices(&mut verts, &world, &edges, &origin, 0.005);
+    gate_vertices(&mut verts, &edges, 0.005);
     assert_eq!(verts.len, 2);
     // Lifted 6 mm, the real toe is above the gate too.
     let up = Vector3::new(0.0, 0.0, 0.006);
     let (world, edges, origin) = (world.map(|p| p + up), edges.map(|p| p + up), origin + up);
     let mut verts = select_vertices(ContactState::Point, &world, &origin);
-    gate_vertices(&mut verts, &world, &edges, &origin, 0.005);
+    gate_vertices(&mut verts, &edges, 0.005);
     assert_eq!(verts.len, 0);
 }
