@@ -138,12 +138,19 @@ NOTES = [
     "one foot (test `a_sole_on_its_toe_edge_passes_the_gate_by_its_real_corner`). At 64 / 16: cmu_05_12 "
     "7.96 -> 9.66 s, cmu_07_02 0.29 -> 0.37 s, the punch 0.78 -> 0.84 s, the walk 0.98 -> 1.02 s, "
     "cmu_02_05 14.88 -> 14.84 s (track_diag medians).",
-    "Joint ranges on cmu_05_12 (56 / 18, friction 1): rapier stops only the revolute joints, and in the "
-    "toe stands (2-4.5 s and 6-8.4 s) the robot's left ankle yaw leaves its ±0.4 rad range, to 1.1 rad at "
-    "2.55 s and 2.1 rad at 4.05 s, while the reference holds it at the limit (0.40 rad for most of the clip: "
-    "the retarget clamps a foot heading the leg cannot give). The left ankle's yaw and pitch errors are "
-    '1-1.9 rad until the fall at 9.7 s. `MocapTrack-v0`\'s `info["limit_violation"]` reports it now. '
-    "Open: stops for the spherical joints in the simulation, and the ranges in the tracker's step 2.",
+    "Joint ranges on cmu_05_12 (56 / 18, friction 1): rapier stopped only the revolute joints, and in the "
+    "toe stands (2-4.5 s and 6-8.4 s) the robot's left ankle yaw left its ±0.4 rad range, to 1.1 rad at "
+    "2.55 s and 2.1 rad at 4.05 s, while the reference held it at the limit (0.40 rad for most of the clip: "
+    "the retarget clamps a foot heading the leg cannot give). Every joint now stops at its range: the "
+    "vendored rapier limits a spherical joint's Euler angles (`vendor/README.md`, item 6). The references "
+    "rest on stops (both ankle yaws at ±0.4 and the waist pitch at -0.5 on cmu_02_05), which (4.8) knows "
+    "nothing of, so each desired joint acceleration is clipped to what halts the joint at its range within "
+    "`TrackerConfig::stop_horizon` = 0.1 s. track_diag medians over frictions 0.8-1.2 (56 / 18; clip "
+    "length): cmu_05_12 (11.3 s) 9.3 s without stops, 5.1 s with stops, 7.9 s with stops and the clip "
+    "(2.5 s at a 0.05 or 0.25 s horizon); cmu_02_05 (15.4 s) 15.3 -> 15.1 -> 15.1 s; the punch (1.3 s) "
+    "0.84 -> 1.01 s, the walk (1.27 s) 1.02 -> 1.23 s and cmu_07_02 (2.7 s) 0.37 -> 0.72 s with both. "
+    "Unguarded at 49 / 20, cmu_02_05 reached its end at 5 of 5 frictions without stops, 1 with stops and "
+    "0 with the clip (falls at 15.2-15.4 s); at 42 / 20 with the clip, 4 of 5. Guarded, 5 of 5 throughout.",
     "Tried, not kept: bringing the pelvis down where a planted foot's leg, at full stretch, leaves it above "
     "the floor (cmu_05_12's right foot hung 27 mm up at 1.0-1.1 s and 13 mm at 6.7-6.9 s while the mocap "
     "had it planted). The reference then lands that foot at 0.98 s instead of 1.2 s, but with kp 100 the "

@@ -6,7 +6,9 @@
 //! `cop`, the centre of pressure the reference demands against its support; `--raw` for the
 //! reference without the balance filter. `--friction F` sets the floor friction, `--set
 //! kp=100,moment_weight=0.2,...` overrides `TrackerConfig` fields, and `--wrench` adds step 1's
-//! desired and achieved base wrench (/ m g) to each line.
+//! desired and achieved base wrench (/ m g) to each line. With `STOPS=1` in the environment each
+//! printed step also lists (on stderr) the joints within 0.01 rad of a stop, with the reference's
+//! angle; `FOOTZ=1` the lowest sole corner of each foot, simulated and in the reference.
 //!
 //! ```text
 //! cargo run --release -p baselines --example track_diag -- CLIP [EVERY|ref|cop] [--guard] [--raw]
@@ -139,6 +141,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     low(&mut d, &qr, feet[1])
                 );
             }
+            if std::env::var("STOPS").is_ok() {
+                let (qr, _, _) = env.reference().sample(t);
+                let mut line = format!("S {t:.3}");
+                for (j, joint) in robot.joints.iter().enumerate() {
+                    let (lo, hi) = (joint.limits.lower, joint.limits.upper);
+                    let x = q[7 + j];
+                    if x < lo + 0.01 || x > hi - 0.01 {
+                        line += &format!(" {}={:+.3}(ref {:+.3})", joint.name, x, qr[7 + j]);
+                    }
+                }
+                eprintln!("{line}");
+            }
             if show_wrench {
                 let (d, a) = (report.desired_wrench() / mg, report.forces().wrench / mg);
                 let row = |w: &nalgebra::Vector6<f64>| {
@@ -199,6 +213,7 @@ fn set_field(c: &mut TrackerConfig, kv: &str) -> Result<(), Box<dyn std::error::
         "kp_c" => &mut c.kp_c,
         "kd_c" => &mut c.kd_c,
         "kd_face" => &mut c.kd_face,
+        "stop_horizon" => &mut c.stop_horizon,
         "moment_weight" => &mut c.moment_weight,
         "mu" => &mut c.mu,
         "w_q" => &mut c.w_q,

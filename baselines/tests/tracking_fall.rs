@@ -85,11 +85,14 @@ fn track(guarded: bool, seconds: f64) -> Outcome {
     // The main reference is a 0.3 rad step away: lower gains than the tracking default keep the
     // step's accelerations within the torque limits (critically damped at 5 rad/s). The COP must
     // reach the toe edge, which the default preload keeps 10% of the weight behind (the guarded
-    // robot then fell), so this is the dissertation's step 1.
+    // robot then fell), so this is the dissertation's step 1; and its PD (4.8) without the clip at
+    // the joint stops, which no joint of either pose is within 0.1 rad of (with the clip the COP
+    // reached 0.168 m, 2.2 cm short of the toe edge, as the guard's breathing went).
     let config = TrackerConfig {
         kp: 25.0,
         kd: 10.0,
         min_link_load: 0.0,
+        stop_horizon: 0.0,
         ..TrackerConfig::default()
     };
     let mut tracker = Tracker::new(&robot, &FEET_LINKS, config).unwrap();

@@ -105,6 +105,14 @@ pub struct TrackerConfig {
     /// trusting the reference and in 2 of 5 at 5 mm (1 of 5 at 1 and 2 cm), and the guarded
     /// cmu_02_05 in 4 and 5 of 5.
     pub contact_gate: f64,
+    /// Horizon h (s) of the joint stops: each desired joint acceleration (4.8) is clipped to
+    /// `2 (q_stop − q − q̇ h) / h²`, the most that still halts the joint at either end of its range
+    /// within h (0 for no clip). The simulated robot's joints stop at their URDF ranges, which
+    /// (4.8) knows nothing of, and the retargeted references of cmu_02_05 and cmu_05_12 hold the
+    /// ankle yaws and waist pitch at their ends. Unguarded medians over floor frictions 0.8-1.2
+    /// at the default gains: cmu_05_12 5.1 s without the clip, 7.9 s at 0.1 s, 2.5 s at 0.05 and
+    /// 0.25 s (`track_diag CLIP 1000000 --friction F --set stop_horizon=..`).
+    pub stop_horizon: f64,
 }
 
 impl Default for TrackerConfig {
@@ -128,6 +136,7 @@ impl Default for TrackerConfig {
             sole_margin: 0.01,
             min_link_load: 0.05,
             contact_gate: 0.005,
+            stop_horizon: 0.1,
         }
     }
 }
@@ -141,6 +150,7 @@ impl TrackerConfig {
             ("kd_c", self.kd_c),
             ("kd_face", self.kd_face),
             ("min_link_load", self.min_link_load),
+            ("stop_horizon", self.stop_horizon),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(ContactError::value(
@@ -500,6 +510,12 @@ impl Tracker {
             let (iq, iv) = (BASE_NQ + j, BASE_NV + j);
             self.qdd_des[iv] =
                 self.a_ref[iv] + kd * (self.v_ref[iv] - v[iv]) + kp * (self.q_ref[iq] - q[iq]);
+            let h = self.config.stop_horizon;
+            if h > 0.0 {
+                let l = self.robot.joints[j].limits;
+                let halt = |stop: f64| 2.0 * (stop - q[iq] - v[iv] * h) / (h * h);
+                self.qdd_des[iv] = self.qdd_des[iv].clamp(halt(l.lower), halt(l.upper));
+            }
         }
         // Contact links: on a face 0 but for the damping of the rates the floor forbids, (4.9) in
         // the air, projected (4.10)/(4.11) on an edge/point.

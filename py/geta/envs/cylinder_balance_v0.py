@@ -14,7 +14,8 @@ class CylinderBalanceEnv(GetaEnv):
     ``"geta"``) stands on a cylinder (radius ``cylinder_radius``, mass ``cylinder_mass``, axis along y)
     that rolls freely on the floor in x, the sagittal direction. It is pushed at the hip and must keep its
     balance by rolling the cylinder under it. The physics is rapier (reduced-coordinate multibody; waist,
-    shoulders, hips and ankles as spherical joints whose three URDF angles are Euler angles; joint torques
+    shoulders, hips and ankles as spherical joints whose three URDF angles are Euler angles; every joint
+    stops at its URDF range, a spherical joint on each of its Euler angles; joint torques
     applied exactly as torque pairs and clipped to the URDF effort limits; the cylinder contact fix that
     keeps a rolling cylinder's energy to 1e-3 over 10 s). One 2 ms physics step per env step: 500 Hz control
     (``frame_skip`` steps per env step to change it). Solver substeps and contact softness depend on
@@ -94,8 +95,8 @@ class CylinderBalanceEnv(GetaEnv):
     The reward terms, ``push_force`` (N, acting now), ``pelvis_height`` (m), ``tilt`` (rad), ``cylinder_x``
     (m), ``cylinder_speed`` (roll rate, rad/s), ``left_contact``, ``right_contact`` (foot touches the
     cylinder), ``normal_force`` (N, feet on the cylinder), ``limit_violation`` (rad by which the joint
-    angles exceed their URDF ranges, summed: rapier enforces the knee and elbow limits, not the spherical
-    joints'), ``time`` (s) and ``diverged``.
+    angles exceed their URDF ranges, summed: the stops are soft, a joint driven into one overshoots by a few
+    mrad), ``time`` (s) and ``diverged``.
 
     ## Arguments
     | kwarg | default | meaning |
@@ -127,6 +128,8 @@ class CylinderBalanceEnv(GetaEnv):
     - v0: initial release. Pre-release change, kept as v0 (nothing was published): reset seats the robot
       with flat feet with a 0.1 s hold phase (``settle_time``), so their episodes start with loaded
       feet; before, the first observation's F/T read 0 N and the soles seated in the first steps.
+      The spherical joints (waist, shoulders, hips, ankles) stop at their URDF ranges; before, only the
+      knees and elbows did, and a falling robot's ankle could turn a radian past its range.
     """
 
     env_id = "geta/CylinderBalance-v0"

@@ -76,7 +76,8 @@ class CylinderWalkEnv(GetaEnv):
     | ``max_episode_steps`` | 20000 | gymnasium time limit (40 s) |
 
     ## Version history
-    - v0: initial release.
+    - v0: initial release. Within v0, before any release: stops on the spherical joints' Euler angles at
+      their URDF ranges (as the knees and elbows had).
     """
 
     env_id = "geta/CylinderWalk-v0"

@@ -63,8 +63,8 @@ class MocapTrackEnv(GetaEnv):
     (RMS joint-angle error, rad), ``root_error`` (m), ``pose_error`` (the termination's mean position error,
     m), ``fallen``, ``left_contact`` / ``right_contact`` (foot presses on the floor),
     ``reference_left_contact`` / ``reference_right_contact`` (the reference foot is planted),
-    ``limit_violation`` (rad by which the joint angles are outside their URDF ranges, summed: rapier stops
-    only the revolute joints, not the spherical hips, ankles, waist and shoulders) and ``diverged``.
+    ``limit_violation`` (rad by which the joint angles are outside their URDF ranges, summed: every joint
+    stops at its range, softly, so a joint driven into a stop overshoots by a few mrad) and ``diverged``.
 
     ## Arguments
     | kwarg | default | meaning |
@@ -94,7 +94,8 @@ class MocapTrackEnv(GetaEnv):
     - v0: initial release. Within v0, before any release: the balance filter of the reference
       (``balance_reference``), and under torque control the cylinder env's stiff contacts (6 substeps,
       150 Hz; a foot carrying the robot had sunk 24 mm into rapier's default floor), and
-      ``info["limit_violation"]``.
+      ``info["limit_violation"]``, and stops on the spherical joints' Euler angles (only the knees and
+      elbows had stops; the tracker had turned cmu_05_12's left ankle yaw to 2.1 rad against its ±0.4).
     """
 
     env_id = "geta/MocapTrack-v0"

@@ -103,11 +103,11 @@ fn without_torques_the_robot_falls_and_the_episode_terminates() {
     );
 }
 
-/// rapier limits only the revolute joints; a spherical ankle driven past its range must show in
-/// `info["limit_violation"]` (the SOCP tracker took cmu_05_12's left ankle yaw to 2.1 rad against
-/// a ±0.4 rad range).
+/// Regression: rapier stopped only the revolute joints, and the SOCP tracker took cmu_05_12's left
+/// ankle yaw to 2.1 rad against its ±0.4 rad range. A spherical ankle driven by its full yaw torque
+/// now rests on its stop, and the stop's soft overshoot shows in `info["limit_violation"]`.
 #[test]
-fn an_ankle_driven_past_its_range_reports_the_limit_violation() {
+fn an_ankle_driven_into_its_stop_rests_there_and_reports_the_overshoot() {
     let mut e = env(&[
         ("clip", ConfigValue::Str("cmu_02_05".into())),
         ("start", ConfigValue::Str("beginning".into())),
@@ -141,13 +141,14 @@ fn an_ankle_driven_past_its_range_reports_the_limit_violation() {
     }
     e.info(&mut info);
     let (q, _) = e.robot_state();
-    let past = (q[crate::model::BASE_NQ + yaw] - hi).max(lo - q[crate::model::BASE_NQ + yaw]);
+    let angle = q[crate::model::BASE_NQ + yaw];
+    let past = (angle - hi).max(lo - angle);
     assert!(
-        past > 0.05,
-        "full yaw torque for 0.2 s left the ankle at {}",
-        q[crate::model::BASE_NQ + yaw]
+        (0.0..0.01).contains(&past),
+        "full yaw torque for 0.2 s left the ankle at {angle}, its stop at {hi}"
     );
     assert!(info[key] >= past - 1e-12, "{} < {past}", info[key]);
+    assert!(info[key] < 0.02, "joints past their stops by {}", info[key]);
 }
 
 #[test]

@@ -20,9 +20,12 @@
 //!   three joint torques, `Aᵀ T = τ`, i.e. `T = A⁻ᵀ τ`. (`Σ τ_j a_j` is that only while the axes
 //!   are orthogonal, `q2 = 0`; away from it, it gives the Euler angles the forces `Aᵀ A τ`.) Each
 //!   joint torque is clipped to its URDF effort limit times [`HumanoidConfig::torque_limit_scale`].
-//! - **Joint limits**: enforced by rapier on the revolute joints (knees, elbows); not on the
-//!   spherical ones (rapier limits a spherical joint's rotation-vector coordinates, not our Euler
-//!   angles): [`Humanoid::limit_violation`] reports how far the angles are outside their ranges.
+//! - **Joint limits**: every URDF range is a stop. Rapier enforces the revolute joints' (knees,
+//!   elbows) on their coordinates. A spherical joint's own coordinates are its integrated angular
+//!   velocity, so its three ranges are put on its Euler angles instead, as constraints on the rows
+//!   of `A⁻¹` (the vendored rapier's `EulerLimits`, `vendor/README.md`). Both kinds are rapier's
+//!   soft velocity-level stops: a joint driven into one overshoots by a little, which
+//!   [`Humanoid::limit_violation`] reports.
 //! - **Self-collision** is off (the multibody's self-contacts are disabled); each link keeps the
 //!   URDF's collision primitives (box, sphere, capsule, cylinder) for contacts with the world.
 //! - **Damping**: rapier's default 0.1 per DOF is zeroed; [`HumanoidConfig::joint_damping`] sets an
@@ -476,7 +479,7 @@ impl Humanoid {
         Ok(humanoid)
     }
 
-    /// Damping, self-contacts and the revolute joints' limits.
+    /// Damping, self-contacts and the joint limits.
     fn configure_multibody(
         &self,
         world: &mut World,
@@ -496,18 +499,31 @@ impl Humanoid {
         for k in 0..6 {
             damping[k] = 0.0;
         }
+        let range = |j: usize| {
+            let l = robot.joints[j].limits;
+            (robot.joints[j].kind == JointKind::Revolute
+                && l.lower.is_finite()
+                && l.upper.is_finite())
+            .then_some([l.lower, l.upper])
+        };
         for g in &self.groups {
-            if let RapierJoint::Revolute { joint, .. } = g.joint {
-                let l = robot.joints[joint].limits;
-                if robot.joints[joint].kind == JointKind::Revolute
-                    && l.lower.is_finite()
-                    && l.upper.is_finite()
-                {
-                    if let Some(link) = mb.link_mut(g.link) {
-                        link.joint
-                            .data
-                            .set_limits(JointAxis::AngX, [l.lower, l.upper]);
+            let Some(link) = mb.link_mut(g.link) else {
+                continue;
+            };
+            match g.joint {
+                RapierJoint::Revolute { joint, .. } => {
+                    if let Some(r) = range(joint) {
+                        link.joint.data.set_limits(JointAxis::AngX, r);
                     }
+                }
+                RapierJoint::Spherical { joints, axes } => {
+                    // An unlimited joint of the three keeps an open range.
+                    let open = [f64::MIN, f64::MAX];
+                    let limits = joints.map(|j| range(j).unwrap_or(open));
+                    link.joint.set_euler_limits(Some(EulerLimits {
+                        axes: axes.map(|a| vec_glam(&a)),
+                        limits,
+                    }));
                 }
             }
         }
@@ -968,6 +984,108 @@ mod tests {
     /// and factorized lazily, `vendor/README.md`) against the links' own kinetic energy: with link
     /// velocities `v_i = J_i v` (centre of mass, world axes) and momenta `h_i = (m v_i, I_i ω_i)`,
     /// `M v = Σ J_iᵀ h_i`, so `M⁻¹ Σ J_iᵀ h_i` must give `v` back and `½ vᵀ M v` the links' energy.
+    /// A geta humanoid floating without gravity, its joints at their midpoints but for `bend`.
+    fn floating(bend: &[(usize, f64)]) -> (Robot, World, Humanoid) {
+        use crate::model::humanoid::{humanoid, Feet};
+        use crate::sim::rapier::WorldConfig;
+        let robot = humanoid(Feet::Geta);
+        let mut q = robot.neutral();
+        q[2] = 5.0;
+        for &(j, angle) in bend {
+            q[7 + j] = angle;
+        }
+        let mut world = World::new(&WorldConfig {
+            gravity: 0.0,
+            cylinder: None,
+            ..WorldConfig::default()
+        })
+        .unwrap();
+        let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
+        (robot, world, h)
+    }
+
+    /// Regression: rapier limited only the revolute joints, so on cmu_05_12's toe stands the
+    /// tracker turned the left ankle's yaw to 2.1 rad against its ±0.4 rad range. Each Euler angle
+    /// of a spherical joint, driven by its full effort for 1 s, now stops at its range.
+    #[test]
+    fn spherical_joints_stop_at_the_ranges_of_their_euler_angles() {
+        for name in ["l_ankle_yaw", "l_ankle_roll", "r_hip_roll", "waist_pitch"] {
+            for sign in [1.0, -1.0] {
+                let (robot, mut world, h) = floating(&[]);
+                let j = robot.joints.iter().position(|jt| jt.name == name).unwrap();
+                let (lo, hi) = (robot.joints[j].limits.lower, robot.joints[j].limits.upper);
+                let stop = if sign > 0.0 { hi } else { lo };
+                let mut tau = vec![0.0; h.num_joints()];
+                tau[j] = sign * h.torque_limits()[j];
+                let mut applied = tau.clone();
+                let (mut q, mut qd) = (vec![0.0; h.num_joints()], vec![0.0; h.num_joints()]);
+                let mut furthest = 0.0f64;
+                for _ in 0..(1.0 / world.dt()).round() as usize {
+                    h.apply_torques(&mut world, &tau, &mut applied).unwrap();
+                    world.step();
+                    h.joint_state(&world, &mut q, &mut qd);
+                    furthest = furthest.max(sign * (q[j] - stop));
+                }
+                eprintln!(
+                    "{name} driven {sign:+}: overshoot {furthest:.4} rad, rests at {:.4} against {stop:.3}",
+                    q[j]
+                );
+                assert!(furthest < 0.02, "{name} went {furthest} rad past {stop}");
+                assert!(
+                    (q[j] - stop).abs() < 0.01,
+                    "{name} rests at {}, not at {stop}",
+                    q[j]
+                );
+                assert!(h.limit_violation(&q) < 0.02, "{}", h.limit_violation(&q));
+            }
+        }
+    }
+
+    /// The stops are inert inside the ranges: a bent robot moving inside them steps exactly as it
+    /// does with the Euler limits removed.
+    #[test]
+    fn spherical_joints_inside_their_ranges_move_as_without_stops() {
+        let bent = {
+            let robot = crate::model::humanoid::humanoid(crate::model::humanoid::Feet::Geta);
+            let at = |n: &str, q: f64| (robot.joints.iter().position(|j| j.name == n).unwrap(), q);
+            [
+                at("l_knee_pitch", 0.5),
+                at("r_knee_pitch", 0.5),
+                at("l_elbow_pitch", -0.5),
+                at("r_elbow_pitch", -0.5),
+            ]
+        };
+        let run = |stops: bool| {
+            // Straight knees and elbows would sit on their stops.
+            let (_, mut world, h) = floating(&bent);
+            if !stops {
+                let (mb, _) = world
+                    .physics
+                    .multibody_joints
+                    .get_mut(h.root_joint())
+                    .unwrap();
+                for g in &h.groups {
+                    mb.link_mut(g.link).unwrap().joint.set_euler_limits(None);
+                }
+            }
+            let n = h.num_joints();
+            let tau: Vec<f64> = (0..n)
+                .map(|j| 0.002 * h.torque_limits()[j] * if j % 2 == 0 { 1.0 } else { -1.0 })
+                .collect();
+            let mut applied = tau.clone();
+            let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+            for _ in 0..30 {
+                h.apply_torques(&mut world, &tau, &mut applied).unwrap();
+                world.step();
+            }
+            h.joint_state(&world, &mut q, &mut qd);
+            assert!(h.limit_violation(&q) == 0.0, "left the ranges: {q:?}");
+            (q, qd)
+        };
+        let (with, without) = (run(true), run(false));
+        assert_eq!(with, without);
+    }
+
     /// A bent humanoid in the air, all 31 rapier DOFs moving.
     #[test]
     fn rapier_mass_matrix_gives_the_links_momenta_and_kinetic_energy() {
