@@ -1090,21 +1090,20 @@ mod tests {
     #[test]
     fn rapier_mass_matrix_gives_the_links_momenta_and_kinetic_energy() {
         use crate::model::humanoid::{humanoid, Feet};
-        use crate::sim::rapier::{world_inertia, WorldConfig};
-        let robot = humanoid(Feet::Geta);
-        let mut q = robot.neutral();
-        q[2] = 5.0;
-        for (j, joint) in robot.joints.iter().enumerate() {
-            let (lo, hi) = (joint.limits.lower, joint.limits.upper);
-            q[7 + j] = lo + (0.2 + 0.6 * ((j * 7) % 11) as f64 / 10.0) * (hi - lo);
-        }
-        let mut world = World::new(&WorldConfig {
-            gravity: 0.0,
-            cylinder: None,
-            ..WorldConfig::default()
-        })
-        .unwrap();
-        let h = Humanoid::build(&mut world, &robot, &HumanoidConfig::default(), &q).unwrap();
+        use crate::sim::rapier::world_inertia;
+        let bend: Vec<(usize, f64)> = humanoid(Feet::Geta)
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, joint)| {
+                let (lo, hi) = (joint.limits.lower, joint.limits.upper);
+                (
+                    j,
+                    lo + (0.2 + 0.6 * ((j * 7) % 11) as f64 / 10.0) * (hi - lo),
+                )
+            })
+            .collect();
+        let (_, mut world, h) = floating(&bend);
         let n = h.ndofs();
         assert_eq!(n, 31);
         let v = nalgebra::DVector::from_fn(n, |i, _| ((i * 37 % 17) as f64 / 8.0 - 1.0) * 0.7);
