@@ -106,8 +106,8 @@ pub struct TrackerConfig {
     /// cmu_02_05 in 4 and 5 of 5.
     pub contact_gate: f64,
     /// Horizon h (s) of the joint stops: each desired joint acceleration (4.8) is clipped to
-    /// `2 (q_stop − q − q̇ h) / h²`, the most that still halts the joint at either end of its range
-    /// within h (0 for no clip). The simulated robot's joints stop at their URDF ranges, which
+    /// `2 (q_stop − q − q̇ h) / h²` toward either end of its range, the constant acceleration
+    /// that reaches the stop at the horizon ([`pd::stop_clip`]; 0 for no clip). The simulated robot's joints stop at their URDF ranges, which
     /// (4.8) knows nothing of, and the retargeted references of cmu_02_05 and cmu_05_12 hold the
     /// ankle yaws and waist pitch at their ends. Unguarded medians over floor frictions 0.8-1.2
     /// at the default gains: cmu_05_12 5.1 s without the clip, 7.9 s at 0.1 s, 2.5 s at 0.05 and
@@ -513,8 +513,8 @@ impl Tracker {
             let h = self.config.stop_horizon;
             if h > 0.0 {
                 let l = self.robot.joints[j].limits;
-                let halt = |stop: f64| 2.0 * (stop - q[iq] - v[iv] * h) / (h * h);
-                self.qdd_des[iv] = self.qdd_des[iv].clamp(halt(l.lower), halt(l.upper));
+                self.qdd_des[iv] =
+                    pd::stop_clip(self.qdd_des[iv], q[iq], v[iv], l.lower, l.upper, h);
             }
         }
         // Contact links: on a face 0 but for the damping of the rates the floor forbids, (4.9) in

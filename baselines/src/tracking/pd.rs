@@ -41,6 +41,15 @@ pub fn joint_accel(
     Ok(())
 }
 
+/// `qdd` clipped to the joint stops `[lower, upper]` at horizon `h` (s): at most the constant
+/// acceleration that brings the joint from `q`, `qd` to a stop at the horizon,
+/// `q + q̇ h + ½ a h² = q_stop`, toward either end. The simulated joints stop at their ranges,
+/// and (4.8) knows nothing of them.
+pub fn stop_clip(qdd: f64, q: f64, qd: f64, lower: f64, upper: f64, h: f64) -> f64 {
+    let at_horizon = |stop: f64| 2.0 * (stop - q - qd * h) / (h * h);
+    qdd.clamp(at_horizon(lower), at_horizon(upper))
+}
+
 /// The desired contact state of a candidate link, with its contact vertices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ContactState {

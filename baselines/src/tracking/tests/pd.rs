@@ -4,7 +4,7 @@ use env_core::rng::Rng;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
 use crate::tracking::pd::{
-    joint_accel, link_accel, project_edge, project_point, ContactState, LinkError,
+    joint_accel, link_accel, project_edge, project_point, stop_clip, ContactState, LinkError,
 };
 
 fn random3(rng: &mut Rng) -> Vector3<f64> {
@@ -104,4 +104,26 @@ fn pd_laws_by_contact_state() {
     let p1 = Vector3::new(0.1, 0.05, -0.05);
     let point = link_accel(&ContactState::Point(p1), &err, 100.0, 20.0).unwrap();
     assert!((point - project_point(&p1, &free)).norm() < 1e-12);
+}
+
+/// Integrated at the clipped acceleration for the horizon, a joint heading for a stop arrives at
+/// it exactly; inside the range, far from either stop, the acceleration passes unchanged.
+#[test]
+fn the_stop_clip_brings_a_joint_to_its_stop_at_the_horizon() {
+    let (lower, upper, h) = (-0.4, 0.4, 0.1);
+    let mut rng = Rng::new(5);
+    for _ in 0..1000 {
+        let q = rng.uniform_in(-0.45, 0.45);
+        let qd = rng.uniform_in(-3.0, 3.0);
+        let qdd = rng.uniform_in(-500.0, 500.0);
+        let a = stop_clip(qdd, q, qd, lower, upper, h);
+        let at_horizon = q + qd * h + 0.5 * a * h * h;
+        if a != qdd {
+            let stop = if a < qdd { upper } else { lower };
+            assert!((at_horizon - stop).abs() < 1e-12, "{at_horizon} vs {stop}");
+        } else {
+            assert!(at_horizon >= lower - 1e-12 && at_horizon <= upper + 1e-12);
+        }
+    }
+    assert_eq!(stop_clip(3.0, 0.0, 0.0, lower, upper, h), 3.0);
 }
