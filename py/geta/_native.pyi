@@ -123,6 +123,7 @@ class SocpTrackerPolicy:
         contact_gate: float = 0.005,
         kp: float = 56.0,
         kd: float = 18.0,
+        stop_horizon: float = 0.1,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...
@@ -140,6 +141,7 @@ def track_clip(
     contact_gate: float = 0.005,
     kp: float = 56.0,
     kd: float = 18.0,
+    stop_horizon: float = 0.1,
 ) -> dict[str, Any]: ...
 
 # Control design and the single LqrBalance loop (baselines::control, baselines::balance).

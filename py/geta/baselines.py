@@ -227,6 +227,8 @@ class SOCPTracker:
         contact_gate: the height (m) under which a sole corner may carry the reference's contact, as in
             ``track_clip``.
         kp, kd: the PD gains (4.8) on every coordinate, base included, as in ``track_clip``.
+        stop_horizon: the horizon (s) of the joint stops' clip of the desired joint accelerations, as in
+            ``track_clip``.
     """
 
     def __init__(
@@ -240,6 +242,7 @@ class SOCPTracker:
         contact_gate: float = 0.005,
         kp: float = 56.0,
         kd: float = 18.0,
+        stop_horizon: float = 0.1,
     ):
         env_id, kwargs, num_envs = _env_identity(env)
         if env_id != "geta/MocapTrack-v0":
@@ -257,6 +260,7 @@ class SOCPTracker:
             contact_gate=float(contact_gate),
             kp=float(kp),
             kd=float(kd),
+            stop_horizon=float(stop_horizon),
         )
         self.num_envs = num_envs
 
@@ -290,6 +294,7 @@ def track_clip(
     contact_gate: float = 0.005,
     kp: float = 56.0,
     kd: float = 18.0,
+    stop_horizon: float = 0.1,
     **env_kwargs,
 ) -> dict[str, Any]:
     """Tracks one clip of ``geta/MocapTrack-v0(**env_kwargs)`` from its first frame to its end (or a fall)
@@ -303,6 +308,9 @@ def track_clip(
     that lands late carries nothing until it arrives; ``float("inf")`` trusts the reference, as the
     dissertation does). ``kp`` and ``kd`` are the PD gains (4.8) on every coordinate, the base's included
     (the dissertation prints none; softer gains ask step 1 for less wrench than the support can give).
+    ``stop_horizon`` (s): each desired joint acceleration is clipped to the constant acceleration that
+    reaches the joint's stop at this horizon (the simulated joints stop at their URDF ranges, which (4.8)
+    knows nothing of); 0 for the dissertation's unclipped (4.8).
 
     Returns per-step arrays ``time`` (reference time), ``joint_error`` (RMS, rad), ``root_error`` (m),
     ``root_angle`` (rad), ``optimized`` and ``simulated`` foot wrenches (steps × 2 × 6: left/right,
@@ -319,6 +327,7 @@ def track_clip(
         contact_gate=contact_gate,
         kp=kp,
         kd=kd,
+        stop_horizon=stop_horizon,
     )
 
 

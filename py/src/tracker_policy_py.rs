@@ -64,10 +64,10 @@ impl PySocpTrackerPolicy {
 
 #[pymethods]
 impl PySocpTrackerPolicy {
-    /// `fall_guard`, `moment_weight`, `min_link_load`, `contact_gate`, `kp` and `kd` as in
-    /// `track_clip`, which runs the same guard.
+    /// `fall_guard`, `moment_weight`, `min_link_load`, `contact_gate`, `kp`, `kd` and
+    /// `stop_horizon` as in `track_clip`, which runs the same guard.
     #[new]
-    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005, kp=56.0, kd=18.0))]
+    #[pyo3(signature = (env_kwargs, num_envs=1, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005, kp=56.0, kd=18.0, stop_horizon=0.1))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         env_kwargs: &Bound<'_, PyDict>,
@@ -80,6 +80,7 @@ impl PySocpTrackerPolicy {
         contact_gate: f64,
         kp: f64,
         kd: f64,
+        stop_horizon: f64,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
         let config = TrackerConfig {
@@ -88,6 +89,7 @@ impl PySocpTrackerPolicy {
             contact_gate,
             kp,
             kd,
+            stop_horizon,
             ..config(solver, minimize)?
         };
         config.validate().map_err(value_error)?;
@@ -152,9 +154,11 @@ impl PySocpTrackerPolicy {
 /// `min_link_load` is each contact link's least share of the weight (`TrackerConfig::min_link_load`),
 /// and `contact_gate` the height (m) under which a sole corner may carry the reference's contact
 /// (`TrackerConfig::contact_gate`; inf trusts the reference); `kp`, `kd` are the PD gains (4.8)
-/// on every coordinate (`TrackerConfig::kp`, `kd`).
+/// on every coordinate (`TrackerConfig::kp`, `kd`), and `stop_horizon` the horizon (s) at which
+/// the clipped joint accelerations reach the joint stops (`TrackerConfig::stop_horizon`; 0 for the
+/// print's unclipped (4.8)).
 #[pyfunction]
-#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005, kp=56.0, kd=18.0))]
+#[pyo3(signature = (env_kwargs, solver="algorithm1", minimize=None, fall_guard=false, moment_weight=1.0, min_link_load=0.05, contact_gate=0.005, kp=56.0, kd=18.0, stop_horizon=0.1))]
 #[allow(clippy::too_many_arguments)]
 fn track_clip<'py>(
     py: Python<'py>,
@@ -167,6 +171,7 @@ fn track_clip<'py>(
     contact_gate: f64,
     kp: f64,
     kd: f64,
+    stop_horizon: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
     let config = TrackerConfig {
@@ -175,6 +180,7 @@ fn track_clip<'py>(
         contact_gate,
         kp,
         kd,
+        stop_horizon,
         ..config(solver, minimize)?
     };
     config.validate().map_err(value_error)?;

@@ -87,6 +87,19 @@ def test_softer_gains_track_an_in_place_clip_to_its_last_second_without_the_guar
         geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"), kd=float("nan"))
 
 
+def test_the_stop_horizon_reaches_the_tracker_and_zero_is_the_unclipped_pd():
+    # deepmimic_walk's references rest on joint stops (ankle yaws), so the clip changes the run.
+    clipped = geta.baselines.track_clip(clip="deepmimic_walk")
+    printed = geta.baselines.track_clip(clip="deepmimic_walk", stop_horizon=0.0)
+    n = min(len(clipped["joint_error"]), len(printed["joint_error"]))
+    assert np.any(clipped["joint_error"][:n] != printed["joint_error"][:n])
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(ValueError, match="stop_horizon"):
+            geta.baselines.track_clip(clip="deepmimic_walk", stop_horizon=bad)
+        with pytest.raises(ValueError, match="stop_horizon"):
+            geta.baselines.SOCPTracker(gym.make("geta/MocapTrack-v0"), stop_horizon=bad)
+
+
 def test_the_guarded_policy_steps_as_track_clip_does():
     # SOCPTracker(fall_guard=True) is the policy face of track_clip's guarded run: on the same env from the
     # first frame its guard weights agree step for step, through the guard's first engagement (step 864).
