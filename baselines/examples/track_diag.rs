@@ -23,7 +23,7 @@ use env_core::env::{ConfigValue, Configure, Env};
 use env_core::envs::{MocapTrack, MocapTrackConfig, TrackStart};
 use env_core::mocap::Reference;
 use env_core::model::humanoid::FEET_LINKS;
-use env_core::model::Robot;
+use env_core::model::{Robot, BASE_NQ};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -146,9 +146,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut line = format!("S {t:.3}");
                 for (j, joint) in robot.joints.iter().enumerate() {
                     let (lo, hi) = (joint.limits.lower, joint.limits.upper);
-                    let x = q[7 + j];
+                    let x = q[BASE_NQ + j];
                     if x < lo + 0.01 || x > hi - 0.01 {
-                        line += &format!(" {}={:+.3}(ref {:+.3})", joint.name, x, qr[7 + j]);
+                        line += &format!(" {}={:+.3}(ref {:+.3})", joint.name, x, qr[BASE_NQ + j]);
                     }
                 }
                 eprintln!("{line}");

@@ -18,7 +18,19 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-fn config(solver: &str, minimize: Option<&str>) -> PyResult<TrackerConfig> {
+/// The tracker configuration of the keyword arguments `SocpTrackerPolicy` and `track_clip` share,
+/// validated.
+#[allow(clippy::too_many_arguments)]
+fn config(
+    solver: &str,
+    minimize: Option<&str>,
+    moment_weight: f64,
+    min_link_load: f64,
+    contact_gate: f64,
+    kp: f64,
+    kd: f64,
+    stop_horizon: f64,
+) -> PyResult<TrackerConfig> {
     let method = match solver {
         "algorithm1" => Method::Algorithm1,
         "clarabel" => Method::Clarabel,
@@ -38,11 +50,19 @@ fn config(solver: &str, minimize: Option<&str>) -> PyResult<TrackerConfig> {
             )))
         }
     };
-    Ok(TrackerConfig {
+    let config = TrackerConfig {
         method,
         minimize,
+        moment_weight,
+        min_link_load,
+        contact_gate,
+        kp,
+        kd,
+        stop_horizon,
         ..TrackerConfig::default()
-    })
+    };
+    config.validate().map_err(value_error)?;
+    Ok(config)
 }
 
 #[pyclass(name = "SocpTrackerPolicy", module = "geta._native")]
@@ -83,16 +103,16 @@ impl PySocpTrackerPolicy {
         stop_horizon: f64,
     ) -> PyResult<Self> {
         let kwargs = kwargs_to_config(Some(env_kwargs))?;
-        let config = TrackerConfig {
+        let config = config(
+            solver,
+            minimize,
             moment_weight,
             min_link_load,
             contact_gate,
             kp,
             kd,
             stop_horizon,
-            ..config(solver, minimize)?
-        };
-        config.validate().map_err(value_error)?;
+        )?;
         let mut inner = TrackerPolicy::for_env(&kwargs, num_envs, config).map_err(value_error)?;
         if fall_guard {
             let frame_skip = MocapTrackConfig::from_kwargs(&kwargs)
@@ -174,16 +194,16 @@ fn track_clip<'py>(
     stop_horizon: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kwargs = kwargs_to_config(Some(env_kwargs))?;
-    let config = TrackerConfig {
+    let config = config(
+        solver,
+        minimize,
         moment_weight,
         min_link_load,
         contact_gate,
         kp,
         kd,
         stop_horizon,
-        ..config(solver, minimize)?
-    };
-    config.validate().map_err(value_error)?;
+    )?;
     let run = py
         .detach(move || run_clip(&kwargs, config, fall_guard))
         .map_err(value_error)?;

@@ -107,8 +107,9 @@ pub struct TrackerConfig {
     pub contact_gate: f64,
     /// Horizon h (s) of the joint stops: each desired joint acceleration (4.8) is clipped to
     /// `2 (q_stop − q − q̇ h) / h²` toward either end of its range, the constant acceleration
-    /// that reaches the stop at the horizon ([`pd::stop_clip`]; 0 for no clip). The simulated robot's joints stop at their URDF ranges, which
-    /// (4.8) knows nothing of, and the retargeted references of cmu_02_05 and cmu_05_12 hold the
+    /// that reaches the stop at the horizon ([`pd::stop_clip`]; 0 for no clip). The simulated
+    /// robot's joints stop at their URDF ranges, which (4.8) knows nothing of, and the
+    /// retargeted references of cmu_02_05 and cmu_05_12 hold the
     /// ankle yaws and waist pitch at their ends. Unguarded medians over floor frictions 0.8-1.2
     /// at the default gains: cmu_05_12 5.1 s without the clip, 7.9 s at 0.1 s, 2.5 s at 0.05 and
     /// 0.25 s (`track_diag CLIP 1000000 --friction F --set stop_horizon=..`).

@@ -984,7 +984,8 @@ mod tests {
     /// and factorized lazily, `vendor/README.md`) against the links' own kinetic energy: with link
     /// velocities `v_i = J_i v` (centre of mass, world axes) and momenta `h_i = (m v_i, I_i ω_i)`,
     /// `M v = Σ J_iᵀ h_i`, so `M⁻¹ Σ J_iᵀ h_i` must give `v` back and `½ vᵀ M v` the links' energy.
-    /// A geta humanoid floating without gravity, its joints at their midpoints but for `bend`.
+    /// A geta humanoid floating without gravity, in its neutral pose but for the joint angles
+    /// `bend`.
     fn floating(bend: &[(usize, f64)]) -> (Robot, World, Humanoid) {
         use crate::model::humanoid::{humanoid, Feet};
         use crate::sim::rapier::WorldConfig;
